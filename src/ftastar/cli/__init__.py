@@ -1,0 +1,1 @@
+"""The ``ftastar`` command line."""

@@ -1,0 +1,1 @@
+"""Experiments: the external voxel benchmark, the paper's comparison, sweeps."""

@@ -1,0 +1,60 @@
+"""Run our A* on MovingAI voxel benchmark scenarios and compare with the published optima."""
+
+from __future__ import annotations
+
+import time
+from typing import Callable
+
+import numpy as np
+
+from ..search import GridSearchSpace
+from ..world.grid import VoxelGrid
+from ..world.movingai import read_3dmap, read_3dscen
+
+MATCH_RTOL = 1e-3
+
+
+def warm_up() -> float:
+    """Load (or compile) the search kernel on a tiny grid; returns seconds taken."""
+    t0 = time.perf_counter()
+    g = VoxelGrid((0, 0, 0), (1, 1, 1), (3, 3, 3))
+    b = g.new_padded(np.uint8, 0, border=1)
+    GridSearchSpace(g, b).search((0, 0, 0), (2, 2, 2))
+    return time.perf_counter() - t0
+
+
+def run_voxelbench(map_path: str, scen_path: str, limit: int | None = None, stride: int = 1,
+                   on_result: Callable[[dict], None] | None = None) -> dict:
+    """Solve every ``stride``-th scenario (at most ``limit``) and check it against the listed optimum.
+
+    Returns ``{"map", "scenarios": [...], "summary": {...}}``; a scenario row has
+    ``index, start, goal, cost, optimal, match, expanded, search_time_s``.
+    """
+    t0 = time.perf_counter()
+    vmap = read_3dmap(map_path)
+    scens = read_3dscen(scen_path)
+    load_s = time.perf_counter() - t0
+    scens = scens[::max(1, stride)]
+    if limit is not None:
+        scens = scens[:limit]
+    grid = VoxelGrid((0, 0, 0), (1, 1, 1), vmap.shape)
+    blocked = grid.new_padded(np.uint8, 0, border=1)
+    VoxelGrid.interior(blocked)[:] = vmap.blocked
+    space = GridSearchSpace(grid, blocked)
+    warm_s = warm_up()
+    rows = []
+    for sc in scens:
+        out = space.search(sc.start, sc.goal)
+        match = bool(np.isfinite(out.cost) and abs(out.cost - sc.optimal) <= MATCH_RTOL * sc.optimal)
+        row = {"index": sc.index, "line": sc.line, "start": list(sc.start), "goal": list(sc.goal),
+               "cost": out.cost if np.isfinite(out.cost) else None, "optimal": sc.optimal,
+               "match": match, "expanded": out.expanded, "search_time_s": out.search_time_s}
+        rows.append(row)
+        if on_result:
+            on_result(row)
+    total = sum(r["search_time_s"] for r in rows)
+    exp = sum(r["expanded"] for r in rows)
+    summary = {"scenarios": len(rows), "mismatches": sum(not r["match"] for r in rows),
+               "total_search_s": total, "expanded": exp, "exp_per_s": exp / total if total > 0 else 0.0,
+               "map_load_s": load_s, "warm_up_s": warm_s}
+    return {"map": str(map_path), "scenarios": rows, "summary": summary}

@@ -1,0 +1,91 @@
+"""Polyline utilities: length, resampling, headings, turning angles (vectorised)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def polyline_length(points_m) -> float:
+    """Total length of a polyline, metres."""
+    P = np.asarray(points_m, dtype=np.float64)
+    if len(P) < 2:
+        return 0.0
+    return float(np.linalg.norm(np.diff(P, axis=0), axis=1).sum())
+
+
+def resample_polyline(points_m, max_step_m: float = 0.5) -> np.ndarray:
+    """Points along a polyline every <= ``max_step_m``, keeping every vertex.
+
+    Each segment is split into ``ceil(len / max_step)`` equal parts, so the
+    resampled polyline has exactly the original length and shape.
+    """
+    P = np.asarray(points_m, dtype=np.float64)
+    if len(P) < 2:
+        return P.copy()
+    seg = np.diff(P, axis=0)
+    L = np.linalg.norm(seg, axis=1)
+    n = np.maximum(np.ceil(L / max_step_m).astype(np.int64), 1)
+    starts = np.repeat(P[:-1], n, axis=0)
+    dirs = np.repeat(seg, n, axis=0)
+    # fraction of each sub-step within its segment
+    offs = np.arange(n.sum()) - np.repeat(np.cumsum(n) - n, n)
+    frac = offs / np.repeat(n, n)
+    out = starts + dirs * frac[:, None]
+    return np.vstack([out, P[-1:]])
+
+
+def headings_and_pitch(points_m) -> tuple[np.ndarray, np.ndarray]:
+    """Heading (rad, from +x counter-clockwise) and pitch (rad, + climbing) per point.
+
+    Taken from the segment leaving each point (the last point repeats the last
+    segment).  Zero-length segments inherit the previous direction.
+    """
+    P = np.asarray(points_m, dtype=np.float64)
+    if len(P) < 2:
+        return np.zeros(len(P)), np.zeros(len(P))
+    d = np.diff(P, axis=0)
+    h = np.hypot(d[:, 0], d[:, 1])
+    psi = np.arctan2(d[:, 1], d[:, 0])
+    theta = np.arctan2(d[:, 2], h)
+    zero = np.linalg.norm(d, axis=1) < 1e-12
+    if zero.any():
+        idx = np.where(~zero, np.arange(len(d)), 0)
+        np.maximum.accumulate(idx, out=idx)
+        psi, theta = psi[idx], theta[idx]
+    return np.append(psi, psi[-1]), np.append(theta, theta[-1])
+
+
+def turning_angles(points_m) -> np.ndarray:
+    """Angle (rad) between consecutive segment directions at each interior vertex."""
+    P = np.asarray(points_m, dtype=np.float64)
+    if len(P) < 3:
+        return np.zeros(0)
+    d = np.diff(P, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    keep = n > 1e-12
+    d = d[keep] / n[keep][:, None]
+    if len(d) < 2:
+        return np.zeros(0)
+    c = np.clip((d[:-1] * d[1:]).sum(axis=1), -1.0, 1.0)
+    return np.arccos(c)
+
+
+def turning_point_count(points_m, tol_rad: float = 1e-6) -> int:
+    """Number of vertices where the direction changes by more than ``tol_rad``."""
+    return int(np.count_nonzero(turning_angles(points_m) > tol_rad))
+
+
+def curvature(points_m) -> np.ndarray:
+    """Discrete curvature (1/m) at interior samples: turning angle / mean adjacent step."""
+    P = np.asarray(points_m, dtype=np.float64)
+    if len(P) < 3:
+        return np.zeros(0)
+    d = np.diff(P, axis=0)
+    n = np.linalg.norm(d, axis=1)
+    keep = n > 1e-9
+    d, n = d[keep], n[keep]
+    if len(d) < 2:
+        return np.zeros(0)
+    u = d / n[:, None]
+    ang = np.arccos(np.clip((u[:-1] * u[1:]).sum(axis=1), -1.0, 1.0))
+    return ang / (0.5 * (n[:-1] + n[1:]))

@@ -1,0 +1,123 @@
+"""Scenario -> world -> problem -> planner -> metrics, as one call for every command."""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from .errors import InputError
+from .metrics import path_metrics
+from .planners.base import Limits, PlanningProblem, PlanResult, make_planner
+from .world.scenario import Scenario, load_scenario
+from .world.world import World, build_world
+
+
+@dataclass
+class Setup:
+    """A scenario made ready to plan: the world, the vehicle and the problem."""
+
+    scenario: Scenario
+    world: World
+    vehicle: object
+    limits: Limits
+    problem: PlanningProblem
+    timings: dict = field(default_factory=dict)
+
+
+def vehicle_from_spec(spec):
+    """The vehicle model named by a scenario's ``vehicle`` section, with overrides."""
+    from .vehicle import make_vehicle
+
+    extra = {k: v for k, v in (spec.model_extra or {}).items()}
+    try:
+        return make_vehicle(spec.model, **extra)
+    except ValueError as err:
+        raise InputError("vehicle", str(err)) from None
+
+
+def limits_of(vehicle) -> Limits:
+    lim = vehicle.limits()
+    return Limits(
+        radius_m=float(lim.radius_m),
+        turning_radius_m=float(lim.min_turning_radius_m),
+        max_pitch_rad=float(lim.max_pitch_rad),
+        cruise_speed_m_s=float(lim.cruise_speed_m_s),
+        max_accel_m_s2=float(lim.max_accel_m_s2),
+        max_thrust_n=float(lim.max_thrust_n),
+    )
+
+
+def prepare(scenario: Scenario | str | Path, seed: int = 0) -> Setup:
+    """Build the world and planning problem of a scenario (validating start and goal)."""
+    sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
+    t0 = time.perf_counter()
+    vehicle = vehicle_from_spec(sc.vehicle)
+    limits = limits_of(vehicle)
+    base_dir = str(Path(sc.source_path).parent) if sc.source_path else None
+    world = build_world(sc.world, limits.radius_m, sc.vehicle.safety_margin_m,
+                        sc.vehicle.conservative_inflation, base_dir=base_dir)
+    start, goal = sc.start, sc.goal
+    if world.terrain is not None:
+        start, goal = world.terrain.resolve_endpoints(sc)
+    start = world.check_endpoint("start", start)
+    goal = world.check_endpoint("goal", goal)
+    problem = PlanningProblem(world, start, goal, limits, sc.name, seed)
+    timings = dict(world.timings)
+    timings["world_total_s"] = time.perf_counter() - t0
+    return Setup(sc, world, vehicle, limits, problem, timings)
+
+
+def planner_for(setup: Setup, name: str | None = None, params: dict | None = None):
+    """The scenario's planner (``planner`` section) unless ``name`` overrides it."""
+    spec = setup.scenario.planner
+    if name is None or name == spec.name:
+        name = spec.name
+        merged = dict(spec.model_extra or {})
+    else:
+        merged = {}
+    merged.update(params or {})
+    return make_planner(name, **merged)
+
+
+def run(setup: Setup, planner_name: str | None = None, params: dict | None = None) -> tuple[PlanResult, dict]:
+    """Plan a prepared scenario and compute the path metrics."""
+    planner = planner_for(setup, planner_name, params)
+    result = planner.plan(setup.problem)
+    field = result.stats.pop("_field", None)
+    if field is None:
+        field = getattr(setup.world, "_safety_field", None)
+    metrics = path_metrics(setup.world, result, field)
+    return result, metrics
+
+
+def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: bool = True) -> dict:
+    """The JSON object ``ftastar plan --json`` prints."""
+    out = {
+        "scenario": setup.scenario.name,
+        "planner": result.planner,
+        "found": result.found,
+        "status": result.status,
+        "message": result.message,
+        "length_m": metrics["length_m"],
+        "expanded_nodes": result.expanded_nodes,
+        "search_time_s": result.search_time_s,
+        "total_time_s": result.total_time_s,
+        **{k: v for k, v in metrics.items() if k != "length_m"},
+        "vehicle_radius_m": setup.limits.radius_m,
+        "inflation_m": setup.world.inflation_m,
+        "turning_radius_m": setup.limits.turning_radius_m,
+        "pitch_limit_deg": float(np.degrees(setup.limits.max_pitch_rad)),
+        "start": setup.problem.start_m.tolist(),
+        "goal": setup.problem.goal_m.tolist(),
+        "world_timings_s": setup.timings,
+        "stats": {k: v for k, v in result.stats.items() if not k.startswith("_")},
+        "waypoints": result.waypoints.tolist(),
+    }
+    if with_samples:
+        out["samples"] = np.round(result.samples, 4).tolist()
+    if setup.world.terrain is not None and result.found:
+        out.update(setup.world.terrain.path_report(result.samples))
+    return out

@@ -1,0 +1,3 @@
+"""Importing this module registers every planner."""
+
+from . import astar  # noqa: F401

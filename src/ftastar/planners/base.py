@@ -1,0 +1,150 @@
+"""The planner interface: every planner takes a :class:`PlanningProblem` and returns a :class:`PlanResult`.
+
+As in OMPL, a planner sees the world only through its validity checking
+(``world.space``: free voxels, legal moves, free segments) and the problem's
+start, goal and vehicle limits; planners are interchangeable by name through
+:func:`make_planner`.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass, field
+from typing import Any, Callable, Protocol
+
+import numpy as np
+
+from ..errors import InputError
+from ..path.polyline import headings_and_pitch, polyline_length, resample_polyline
+
+SAMPLE_STEP_M = 0.5
+
+
+@dataclass
+class Limits:
+    """Vehicle limits a planner may use (SI units)."""
+
+    radius_m: float = 0.0
+    turning_radius_m: float = 10.0
+    max_pitch_rad: float = np.deg2rad(30.0)
+    cruise_speed_m_s: float = 1.5
+    max_accel_m_s2: float = 0.2
+    max_thrust_n: float = 50.0
+
+
+@dataclass
+class PlanningProblem:
+    """A query: world, start and goal (metres), vehicle limits, seed."""
+
+    world: Any
+    start_m: np.ndarray
+    goal_m: np.ndarray
+    limits: Limits = field(default_factory=Limits)
+    name: str = ""
+    seed: int = 0
+
+    def __post_init__(self):
+        self.start_m = np.asarray(self.start_m, dtype=np.float64)
+        self.goal_m = np.asarray(self.goal_m, dtype=np.float64)
+
+
+@dataclass
+class PlanResult:
+    """What every planner returns.
+
+    Attributes
+    ----------
+    planner : str
+    status : {"found", "no_path", "limit", "failed"}
+    waypoints : (N, 3) float, metres
+        The planner's nodes (grid voxel centres, tree vertices, pruned points).
+    samples : (M, 3) float, metres
+        The final path sampled every <= 0.5 m (dense curve for smoothed paths).
+    expanded_nodes : int
+        Planner's node count: expanded voxels (grid search), tree size (RRT),
+        distinct visited voxels (ACO).
+    search_time_s, total_time_s : float
+        Search alone; everything the planner did (fields, pruning, smoothing).
+    stats : dict
+        Planner-specific numbers (JSON-serialisable).
+    """
+
+    planner: str
+    status: str
+    waypoints: np.ndarray = field(default_factory=lambda: np.empty((0, 3)))
+    samples: np.ndarray | None = None
+    expanded_nodes: int = 0
+    search_time_s: float = 0.0
+    total_time_s: float = 0.0
+    stats: dict = field(default_factory=dict)
+    message: str = ""
+    headings_rad: np.ndarray | None = None
+    pitch_rad: np.ndarray | None = None
+
+    def __post_init__(self):
+        self.waypoints = np.asarray(self.waypoints, dtype=np.float64).reshape(-1, 3)
+        if self.samples is None and len(self.waypoints):
+            self.samples = resample_polyline(self.waypoints, SAMPLE_STEP_M)
+        if self.samples is None:
+            self.samples = np.empty((0, 3))
+        if self.headings_rad is None and len(self.samples):
+            self.headings_rad, self.pitch_rad = headings_and_pitch(self.samples)
+
+    @property
+    def found(self) -> bool:
+        return self.status == "found"
+
+    @property
+    def length_m(self) -> float:
+        """Length of the final path, metres (nan if none)."""
+        return polyline_length(self.samples) if self.found else float("nan")
+
+
+class Planner(Protocol):
+    """The one planner interface."""
+
+    name: str
+
+    def plan(self, problem: PlanningProblem) -> PlanResult: ...
+
+
+_REGISTRY: dict[str, Callable[..., Planner]] = {}
+
+
+def register(name: str):
+    """Class decorator registering a planner factory under ``name``."""
+
+    def deco(cls):
+        _REGISTRY[name] = cls
+        cls.name = name
+        return cls
+
+    return deco
+
+
+def planner_names() -> list[str]:
+    from . import _load_all  # noqa: F401  (imports every planner module)
+
+    return sorted(_REGISTRY)
+
+
+def make_planner(name: str, **params) -> Planner:
+    """Instantiate a planner by name with keyword parameters (validated)."""
+    from . import _load_all  # noqa: F401
+
+    if name.startswith("ompl:"):
+        from .ompl_bridge import OMPLPlanner
+
+        return OMPLPlanner(name[5:], **params)
+    if name not in _REGISTRY:
+        raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>")
+    cls = _REGISTRY[name]
+    sig = inspect.signature(cls.__init__)
+    allowed = [p for p in sig.parameters if p != "self"]
+    for k in params:
+        if k not in allowed:
+            raise InputError(f"planner.{k}", f"unknown parameter for {name!r}; allowed: {', '.join(allowed) or 'none'}")
+    try:
+        return cls(**params)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"planner ({name})", str(err)) from None

@@ -1,0 +1,16 @@
+"""Compiled graph search over the voxel grid (one A* kernel, pluggable cost models)."""
+
+from .kernel import COST_DISTANCE, COST_PAPER, COST_RISK, HEUR_EUCLIDEAN, HEUR_OCTILE, HEUR_ZERO
+from .space import CostModel, GridSearchSpace, SearchOutcome
+
+__all__ = [
+    "COST_DISTANCE",
+    "COST_PAPER",
+    "COST_RISK",
+    "HEUR_EUCLIDEAN",
+    "HEUR_OCTILE",
+    "HEUR_ZERO",
+    "CostModel",
+    "GridSearchSpace",
+    "SearchOutcome",
+]

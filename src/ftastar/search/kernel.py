@@ -1,0 +1,417 @@
+"""The A* kernel: numba-compiled, flat padded arrays, lazy binary heap.
+
+One loop serves every grid planner; what varies is the *cost model* (how an
+edge adds to G) and the *heuristic* (how H is formed), chosen by integer codes
+and a small parameter vector -- the seam through which FT-A* plugs in:
+
+``COST_DISTANCE``  edge = metric step length (classic A*, paper §3.1).
+``COST_RISK``      edge = length * (1 + lam * (E[u] + E[v]) / 2)   (risk-weighted,
+                   optimal for its cost with an admissible heuristic).
+``COST_PAPER``     edge = w_pot * E[v] + w_dist * length            (paper eq. 20),
+                   H = alpha(omega) (E[v] + E_goal)/2 + beta(omega) D_euclid  (eq. 23-26).
+
+Moves obey the MovingAI "no corner cutting" rule: a move is legal only if every
+voxel of the bounding box of its two end voxels is free.  The kernel reads the
+27-neighbourhood of the expanded voxel once into a bit mask; legality of each
+move is then a single mask test.
+
+Buffers (g, stamp, parent) are allocated once per grid and reused; a query
+increments a generation counter instead of clearing 64 M cells:
+``stamp == 2*gen`` means "opened in this query", ``2*gen + 1`` "closed".
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+COST_DISTANCE = 0
+COST_RISK = 1
+COST_PAPER = 2
+
+HEUR_OCTILE = 0
+HEUR_EUCLIDEAN = 1
+HEUR_ZERO = 2
+
+# Layout of the cost parameter vector for COST_PAPER (see fields.weights).
+P_W_POT, P_W_DIST = 0, 1
+P_A_NEAR, P_A_FAR, P_A_LO, P_A_HI = 2, 3, 4, 5
+P_B_NEAR, P_B_FAR, P_B_LO, P_B_HI = 6, 7, 8, 9
+P_DMAX, P_EGOAL = 10, 11
+P_LAMBDA = 0  # COST_RISK: lam
+
+
+def move_tables(padded_shape, resolution, connectivity: int = 26):
+    """Neighbour tables for a padded C-order grid.
+
+    Returns
+    -------
+    offsets : int64[m]   flat index offset of each move
+    deltas : int64[m,3]  voxel step (di, dj, dk)
+    lengths : float64[m] metric step length, metres
+    boxmask : int64[m]   bits of the 27-neighbourhood that must be free
+    nbr27 : int64[27]    flat offsets of the 27-neighbourhood, bit b = (di+1)*9+(dj+1)*3+(dk+1)
+    """
+    if connectivity not in (6, 18, 26):
+        raise ValueError(f"connectivity must be 6, 18 or 26 (got {connectivity})")
+    _, py, pz = padded_shape
+    res = np.asarray(resolution, dtype=np.float64)
+    nbr27 = np.zeros(27, dtype=np.int64)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            for dk in (-1, 0, 1):
+                nbr27[(di + 1) * 9 + (dj + 1) * 3 + (dk + 1)] = (di * py + dj) * pz + dk
+    offs, deltas, lens, masks = [], [], [], []
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            for dk in (-1, 0, 1):
+                n = abs(di) + abs(dj) + abs(dk)
+                if n == 0 or n > {6: 1, 18: 2, 26: 3}[connectivity]:
+                    continue
+                m = 0
+                for ci in range(min(0, di), max(0, di) + 1):
+                    for cj in range(min(0, dj), max(0, dj) + 1):
+                        for ck in range(min(0, dk), max(0, dk) + 1):
+                            if ci or cj or ck:
+                                m |= 1 << ((ci + 1) * 9 + (cj + 1) * 3 + (ck + 1))
+                offs.append((di * py + dj) * pz + dk)
+                deltas.append((di, dj, dk))
+                lens.append(float(np.sqrt((di * res[0]) ** 2 + (dj * res[1]) ** 2 + (dk * res[2]) ** 2)))
+                masks.append(m)
+    return (
+        np.asarray(offs, np.int64),
+        np.asarray(deltas, np.int64),
+        np.asarray(lens, np.float64),
+        np.asarray(masks, np.int64),
+        nbr27,
+    )
+
+
+@njit(cache=True, inline="always")
+def _octile(ax, ay, az, res):
+    """Exact obstacle-free 26-connected distance for voxel deltas (ax, ay, az) >= 0."""
+    # sort the three (count, resolution) pairs by count
+    c0, c1, c2 = ax, ay, az
+    r0, r1, r2 = res[0], res[1], res[2]
+    if c0 > c1:
+        c0, c1 = c1, c0
+        r0, r1 = r1, r0
+    if c1 > c2:
+        c1, c2 = c2, c1
+        r1, r2 = r2, r1
+    if c0 > c1:
+        c0, c1 = c1, c0
+        r0, r1 = r1, r0
+    l3 = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
+    l2 = np.sqrt(r1 * r1 + r2 * r2)
+    return c0 * l3 + (c1 - c0) * l2 + (c2 - c1) * r2
+
+
+@njit(cache=True, inline="always")
+def _ramp(w, near, far, lo, hi):
+    """Continuous piecewise-linear schedule: ``near`` for w <= lo, ``far`` for w >= hi."""
+    if w <= lo:
+        return near
+    if w >= hi:
+        return far
+    return near + (far - near) * (w - lo) / (hi - lo)
+
+
+@njit(cache=True, inline="always")
+def _heuristic(x, y, z, gx, gy, gz, res, heur_mode, cost_mode, params, e_v):
+    ax = abs(x - gx)
+    ay = abs(y - gy)
+    az = abs(z - gz)
+    if cost_mode == COST_PAPER:
+        dx = ax * res[0]
+        dy = ay * res[1]
+        dz = az * res[2]
+        d = np.sqrt(dx * dx + dy * dy + dz * dz)
+        w = d / params[P_DMAX] if params[P_DMAX] > 0 else 0.0
+        alpha = _ramp(w, params[P_A_NEAR], params[P_A_FAR], params[P_A_LO], params[P_A_HI])
+        beta = _ramp(w, params[P_B_NEAR], params[P_B_FAR], params[P_B_LO], params[P_B_HI])
+        return alpha * 0.5 * (e_v + params[P_EGOAL]) + beta * d
+    if heur_mode == HEUR_OCTILE:
+        return _octile(ax, ay, az, res)
+    if heur_mode == HEUR_EUCLIDEAN:
+        dx = ax * res[0]
+        dy = ay * res[1]
+        dz = az * res[2]
+        return np.sqrt(dx * dx + dy * dy + dz * dz)
+    return 0.0
+
+
+@njit(cache=True, inline="always")
+def _less(fa, ta, fb, tb):
+    return fa < fb or (fa == fb and ta < tb)
+
+
+@njit(cache=True)
+def _grow(a, n):
+    b = np.empty(n, dtype=a.dtype)
+    b[: a.shape[0]] = a
+    return b
+
+
+@njit(cache=True)
+def astar_kernel(
+    blocked,  # uint8[:] flat padded occupancy (1 = blocked)
+    py,
+    pz,  # padded dims (y, z)
+    start,
+    goal,  # flat padded indices
+    offsets,
+    deltas,
+    lengths,
+    boxmask,
+    nbr27,
+    res,  # float64[3]
+    cost_mode,
+    node_cost,  # float32[:] flat padded field (size 1 if unused)
+    params,  # float64[:]
+    heur_mode,
+    heur_weight,
+    g,
+    stamp,
+    parent,  # reusable buffers (float64, uint32, uint8)
+    gen,  # query generation (>= 1)
+    heap_f,
+    heap_t,
+    heap_n,  # reusable heap storage
+    max_expansions,
+):
+    """Run one A* query.  Returns (status, goal_cost, expanded, heap_f, heap_t, heap_n).
+
+    status: 1 found, 0 open list exhausted (no path), -1 expansion limit reached.
+    """
+    open_s = np.uint32(2 * gen)
+    closed_s = np.uint32(2 * gen + 1)
+    n_moves = offsets.shape[0]
+    use_field = cost_mode != COST_DISTANCE
+    gz_ = goal % pz
+    gy_ = (goal // pz) % py
+    gx_ = goal // (py * pz)
+
+    g[start] = 0.0
+    stamp[start] = open_s
+    parent[start] = 255
+    sx = start // (py * pz)
+    sy = (start // pz) % py
+    sz = start % pz
+    e0 = node_cost[start] if use_field else 0.0
+    h0 = heur_weight * _heuristic(sx, sy, sz, gx_, gy_, gz_, res, heur_mode, cost_mode, params, e0)
+    size = 0
+    heap_f[0] = h0
+    heap_t[0] = 0.0
+    heap_n[0] = start
+    size = 1
+    expanded = 0
+    lam = params[P_LAMBDA] if cost_mode == COST_RISK else 0.0
+
+    while size > 0:
+        # pop min
+        f = heap_f[0]
+        t = heap_t[0]
+        u = heap_n[0]
+        size -= 1
+        if size > 0:
+            lf = heap_f[size]
+            lt = heap_t[size]
+            ln = heap_n[size]
+            i = 0
+            while True:
+                c = 2 * i + 1
+                if c >= size:
+                    break
+                if c + 1 < size and _less(heap_f[c + 1], heap_t[c + 1], heap_f[c], heap_t[c]):
+                    c += 1
+                if _less(heap_f[c], heap_t[c], lf, lt):
+                    heap_f[i] = heap_f[c]
+                    heap_t[i] = heap_t[c]
+                    heap_n[i] = heap_n[c]
+                    i = c
+                else:
+                    break
+            heap_f[i] = lf
+            heap_t[i] = lt
+            heap_n[i] = ln
+        if stamp[u] == closed_s:
+            continue
+        gu = g[u]
+        if -t > gu:  # stale entry (a cheaper one was pushed later)
+            continue
+        stamp[u] = closed_s
+        expanded += 1
+        if u == goal:
+            return 1, gu, expanded, heap_f, heap_t, heap_n
+        if expanded >= max_expansions:
+            return -1, gu, expanded, heap_f, heap_t, heap_n
+        ux = u // (py * pz)
+        uy = (u // pz) % py
+        uz = u % pz
+        free = 0
+        for b in range(27):
+            if blocked[u + nbr27[b]] == 0:
+                free |= 1 << b
+        eu = node_cost[u] if use_field else 0.0
+        for m in range(n_moves):
+            bm = boxmask[m]
+            if (free & bm) != bm:
+                continue
+            v = u + offsets[m]
+            sv = stamp[v]
+            if sv == closed_s:
+                continue
+            if cost_mode == COST_DISTANCE:
+                ng = gu + lengths[m]
+            elif cost_mode == COST_RISK:
+                ng = gu + lengths[m] * (1.0 + lam * 0.5 * (eu + node_cost[v]))
+            else:
+                ng = gu + params[P_W_POT] * node_cost[v] + params[P_W_DIST] * lengths[m]
+            if sv != open_s or ng < g[v]:
+                g[v] = ng
+                stamp[v] = open_s
+                parent[v] = m
+                ev = node_cost[v] if use_field else 0.0
+                hv = heur_weight * _heuristic(
+                    ux + deltas[m, 0], uy + deltas[m, 1], uz + deltas[m, 2], gx_, gy_, gz_, res, heur_mode, cost_mode, params, ev
+                )
+                fv = ng + hv
+                tv = -ng
+                if size == heap_f.shape[0]:
+                    heap_f = _grow(heap_f, 2 * size)
+                    heap_t = _grow(heap_t, 2 * size)
+                    heap_n = _grow(heap_n, 2 * size)
+                # sift up
+                i = size
+                size += 1
+                while i > 0:
+                    p = (i - 1) >> 1
+                    if _less(fv, tv, heap_f[p], heap_t[p]):
+                        heap_f[i] = heap_f[p]
+                        heap_t[i] = heap_t[p]
+                        heap_n[i] = heap_n[p]
+                        i = p
+                    else:
+                        break
+                heap_f[i] = fv
+                heap_t[i] = tv
+                heap_n[i] = v
+    return 0, np.inf, expanded, heap_f, heap_t, heap_n
+
+
+@njit(cache=True)
+def reconstruct(parent, offsets, start, goal, max_len):
+    """Flat indices from start to goal by walking parent moves back from goal."""
+    out = np.empty(max_len + 1, dtype=np.int64)
+    n = 0
+    v = goal
+    out[0] = v
+    n = 1
+    while v != start:
+        v = v - offsets[parent[v]]
+        out[n] = v
+        n += 1
+        if n > max_len:
+            break
+    return out[:n][::-1].copy()
+
+
+# ----------------------------------------------------------------- raycasting
+@njit(cache=True)
+def _voxel_blocked(blocked, nx, ny, nz, i, j, k):
+    if i < 0 or j < 0 or k < 0 or i >= nx or j >= ny or k >= nz:
+        return True
+    return blocked[((i + 1) * (ny + 2) + (j + 1)) * (nz + 2) + (k + 1)] != 0
+
+
+@njit(cache=True)
+def segment_free(blocked, nx, ny, nz, origin, res, p, q):
+    """Exact supercover voxel traversal (Amanatides & Woo 1987) from p to q (metres).
+
+    True if every voxel the closed segment touches is free.  Where the segment
+    passes exactly through a voxel edge or corner, all voxels sharing it are
+    checked (the same no-corner-cutting rule the grid search uses).  Outside the
+    grid counts as blocked.
+    """
+    u0 = np.empty(3)
+    d = np.empty(3)
+    cur = np.empty(3, dtype=np.int64)
+    end = np.empty(3, dtype=np.int64)
+    step = np.empty(3, dtype=np.int64)
+    tmax = np.empty(3)
+    tdelta = np.empty(3)
+    for a in range(3):
+        u0[a] = (p[a] - origin[a]) / res[a]
+        u1 = (q[a] - origin[a]) / res[a]
+        d[a] = u1 - u0[a]
+        cur[a] = int(np.floor(u0[a]))
+        end[a] = int(np.floor(u1))
+        if d[a] > 0:
+            step[a] = 1
+            tmax[a] = (cur[a] + 1 - u0[a]) / d[a]
+            tdelta[a] = 1.0 / d[a]
+        elif d[a] < 0:
+            step[a] = -1
+            tmax[a] = (u0[a] - cur[a]) / -d[a]
+            tdelta[a] = -1.0 / d[a]
+        else:
+            step[a] = 0
+            tmax[a] = np.inf
+            tdelta[a] = np.inf
+    if _voxel_blocked(blocked, nx, ny, nz, cur[0], cur[1], cur[2]):
+        return False
+    n_steps = abs(end[0] - cur[0]) + abs(end[1] - cur[1]) + abs(end[2] - cur[2])
+    eps = 1e-9
+    it = 0
+    while it < n_steps:
+        tmin = min(tmax[0], min(tmax[1], tmax[2]))
+        if tmin > 1.0 + eps:
+            break
+        # axes crossing a boundary at (numerically) the same parameter
+        ax0 = tmax[0] <= tmin + eps
+        ax1 = tmax[1] <= tmin + eps
+        ax2 = tmax[2] <= tmin + eps
+        s0 = step[0] if ax0 else 0
+        s1 = step[1] if ax1 else 0
+        s2 = step[2] if ax2 else 0
+        # every voxel of the box spanned by cur and cur + s must be free
+        for a in range(0, (1 if s0 == 0 else 2)):
+            for b in range(0, (1 if s1 == 0 else 2)):
+                for c in range(0, (1 if s2 == 0 else 2)):
+                    if a == 0 and b == 0 and c == 0:
+                        continue
+                    if _voxel_blocked(blocked, nx, ny, nz, cur[0] + a * s0, cur[1] + b * s1, cur[2] + c * s2):
+                        return False
+        cur[0] += s0
+        cur[1] += s1
+        cur[2] += s2
+        it += (1 if s0 != 0 else 0) + (1 if s1 != 0 else 0) + (1 if s2 != 0 else 0)
+        if ax0:
+            tmax[0] += tdelta[0]
+        if ax1:
+            tmax[1] += tdelta[1]
+        if ax2:
+            tmax[2] += tdelta[2]
+    return True
+
+
+@njit(cache=True)
+def segments_free(blocked, nx, ny, nz, origin, res, P, Q):
+    """:func:`segment_free` for each row pair of P and Q."""
+    out = np.empty(P.shape[0], dtype=np.bool_)
+    for i in range(P.shape[0]):
+        out[i] = segment_free(blocked, nx, ny, nz, origin, res, P[i], Q[i])
+    return out
+
+
+@njit(cache=True)
+def points_free(blocked, nx, ny, nz, origin, res, P):
+    """True where the voxel containing each point is free (outside = blocked)."""
+    out = np.empty(P.shape[0], dtype=np.bool_)
+    for n in range(P.shape[0]):
+        i = int(np.floor((P[n, 0] - origin[0]) / res[0]))
+        j = int(np.floor((P[n, 1] - origin[1]) / res[1]))
+        k = int(np.floor((P[n, 2] - origin[2]) / res[2]))
+        out[n] = not _voxel_blocked(blocked, nx, ny, nz, i, j, k)
+    return out

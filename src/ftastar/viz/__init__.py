@@ -1,0 +1,1 @@
+"""Plots (matplotlib PNGs) and the interactive HTML report (plotly)."""

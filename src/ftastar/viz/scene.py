@@ -1,0 +1,75 @@
+"""Matplotlib 3D scene: obstacles, start, goal and any number of paths."""
+
+from __future__ import annotations
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+#: One colour per planner, used by every figure.
+PLANNER_COLOURS = {
+    "astar": "#1f77b4", "ft-astar": "#ff7f0e", "ft-astar-risk": "#9467bd", "improved-ft-astar": "#d62728",
+    "rrt": "#8c564b", "rrt-star": "#e377c2", "aco": "#7f7f7f", "eaco": "#bcbd22", "flown": "#17becf",
+}
+
+
+def _surface(ax, X, Y, Z, colour):
+    ax.plot_surface(X, Y, Z, color=colour, alpha=0.35, linewidth=0, shade=True, rstride=1, cstride=1)
+
+
+def draw_obstacles(ax, obstacles, colour="#6b8e9f", n=18):
+    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n // 2 + 1))
+    for ob in obstacles:
+        if ob.kind in ("sphere", "ellipsoid"):
+            r = np.full(3, ob.radius) if ob.kind == "sphere" else np.asarray(ob.radii)
+            c = ob.centre
+            _surface(ax, c[0] + r[0] * np.cos(u) * np.sin(v), c[1] + r[1] * np.sin(u) * np.sin(v),
+                     c[2] + r[2] * np.cos(v), colour)
+        elif ob.kind == "cylinder":
+            t, z = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(ob.z_min, ob.z_max, 2))
+            _surface(ax, ob.center[0] + ob.radius * np.cos(t), ob.center[1] + ob.radius * np.sin(t), z, colour)
+        elif ob.kind == "box":
+            lo, hi = ob.aabb()
+            for axis in range(3):
+                for val in (lo[axis], hi[axis]):
+                    a, b = [i for i in range(3) if i != axis]
+                    A, B = np.meshgrid([lo[a], hi[a]], [lo[b], hi[b]])
+                    C = np.full_like(A, val)
+                    xyz = [None, None, None]
+                    xyz[axis], xyz[a], xyz[b] = C, A, B
+                    _surface(ax, *xyz, colour)
+
+
+def plot_scene(world, paths: dict, start=None, goal=None, title: str = "", out_path=None, ax=None, terrain=True):
+    """Draw the world and ``paths`` ({label: (N,3) array}); save to ``out_path`` if given."""
+    own = ax is None
+    if own:
+        fig = plt.figure(figsize=(8, 7))
+        ax = fig.add_subplot(111, projection="3d")
+    draw_obstacles(ax, world.obstacles)
+    if terrain and world.terrain is not None:
+        world.terrain.plot_surface(ax)
+    for label, P in paths.items():
+        P = np.asarray(P)
+        if len(P):
+            ax.plot(P[:, 0], P[:, 1], P[:, 2], color=PLANNER_COLOURS.get(label, None), lw=2, label=label)
+    if start is not None:
+        ax.scatter(*np.asarray(start), color="green", s=60, marker="o", label="start", depthshade=False)
+    if goal is not None:
+        ax.scatter(*np.asarray(goal), color="red", s=80, marker="*", label="goal", depthshade=False)
+    lo, hi = world.grid.origin, world.grid.upper_m
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(lo[1], hi[1])
+    ax.set_zlim(lo[2], hi[2])
+    ax.set_xlabel("x (m)")
+    ax.set_ylabel("y (m)")
+    ax.set_zlabel("z (m)")
+    ax.set_title(title)
+    ax.legend(loc="upper left", fontsize=8)
+    if own and out_path is not None:
+        ax.figure.tight_layout()
+        ax.figure.savefig(out_path, dpi=110)
+        plt.close(ax.figure)
+    return ax

@@ -1,0 +1,186 @@
+"""Voxel grid geometry: the one world <-> voxel convention used everywhere.
+
+Convention
+----------
+A grid has an ``origin`` (the world box's minimum corner, metres), a per-axis
+``resolution`` ``(dx, dy, dz)`` in metres and a ``shape`` ``(nx, ny, nz)``.
+Voxel ``(i, j, k)`` is the half-open box
+``[origin + (i, j, k) * d, origin + (i + 1, j + 1, k + 1) * d)``; its *centre*
+``origin + (i + 0.5, j + 0.5, k + 0.5) * d`` is the point a grid planner
+visits.  ``world_to_voxel`` is therefore ``floor((p - origin) / d)``.
+
+Arrays over the grid are indexed ``[i, j, k]`` (x, y, z), C order.  Arrays that
+a compiled search reads are *padded*: one extra layer on every face
+(shape ``(nx + 2, ny + 2, nz + 2)``), so the kernel needs no bounds checks.  The
+padding of an occupancy array is blocked.  ``interior(a)`` is the unpadded view.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..errors import InputError
+
+#: Bytes per voxel the A* search needs (g float64, stamp uint32, parent uint8).
+SEARCH_BYTES_PER_VOXEL = 13
+#: Bytes per voxel of a world: raw and inflated occupancy (uint8, padded).
+WORLD_BYTES_PER_VOXEL = 2
+#: Bytes per voxel of a float32 safety field (padded).
+FIELD_BYTES_PER_VOXEL = 4
+
+
+@dataclass(frozen=True)
+class VoxelGrid:
+    """Axis-aligned voxel grid.
+
+    Parameters
+    ----------
+    origin : array_like, shape (3,)
+        Minimum corner of the world box, metres.
+    resolution : array_like, shape (3,)
+        Voxel edge lengths ``(dx, dy, dz)``, metres.
+    shape : tuple of int
+        Number of voxels ``(nx, ny, nz)``.
+    """
+
+    origin: np.ndarray
+    resolution: np.ndarray
+    shape: tuple[int, int, int]
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "origin", np.asarray(self.origin, dtype=np.float64).reshape(3))
+        object.__setattr__(self, "resolution", np.asarray(self.resolution, dtype=np.float64).reshape(3))
+        object.__setattr__(self, "shape", tuple(int(n) for n in self.shape))
+
+    @classmethod
+    def from_size(cls, size_m, resolution_m, origin_m=(0.0, 0.0, 0.0)) -> "VoxelGrid":
+        """Grid covering a box of ``size_m`` metres at ``resolution_m``.
+
+        The voxel count per axis is ``ceil(size / d)`` (sizes within 1e-9 of a
+        multiple are not rounded up), so the grid covers at least the box.
+        """
+        size = np.asarray(size_m, dtype=np.float64).reshape(3)
+        res = np.broadcast_to(np.asarray(resolution_m, dtype=np.float64), (3,)).copy()
+        n = np.ceil(size / res - 1e-9).astype(np.int64)
+        return cls(np.asarray(origin_m, dtype=np.float64), res, tuple(int(v) for v in n))
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_voxels(self) -> int:
+        nx, ny, nz = self.shape
+        return nx * ny * nz
+
+    @property
+    def padded_shape(self) -> tuple[int, int, int]:
+        return tuple(n + 2 for n in self.shape)  # type: ignore[return-value]
+
+    @property
+    def n_padded(self) -> int:
+        px, py, pz = self.padded_shape
+        return px * py * pz
+
+    @property
+    def size_m(self) -> np.ndarray:
+        """Extent of the grid, metres."""
+        return self.resolution * np.asarray(self.shape)
+
+    @property
+    def upper_m(self) -> np.ndarray:
+        """Maximum corner of the grid, metres."""
+        return self.origin + self.size_m
+
+    @property
+    def voxel_half_diagonal_m(self) -> float:
+        """Distance from a voxel centre to its corners, metres."""
+        return 0.5 * float(np.linalg.norm(self.resolution))
+
+    # ----------------------------------------------------------- conversions
+    def world_to_voxel(self, points_m) -> np.ndarray:
+        """Voxel index ``(i, j, k)`` containing each point (no bounds check)."""
+        p = np.asarray(points_m, dtype=np.float64)
+        return np.floor((p - self.origin) / self.resolution).astype(np.int64)
+
+    def voxel_to_world(self, ijk) -> np.ndarray:
+        """Centre of each voxel, metres."""
+        v = np.asarray(ijk, dtype=np.float64)
+        return self.origin + (v + 0.5) * self.resolution
+
+    def axis_centres(self, axis: int, lo: int = 0, hi: int | None = None) -> np.ndarray:
+        """Centres along one axis for indices ``lo..hi-1``, metres."""
+        hi = self.shape[axis] if hi is None else hi
+        return self.origin[axis] + (np.arange(lo, hi, dtype=np.float64) + 0.5) * self.resolution[axis]
+
+    def contains(self, points_m) -> np.ndarray:
+        """True where a point lies inside the grid box (upper faces excluded)."""
+        p = np.atleast_2d(np.asarray(points_m, dtype=np.float64))
+        return np.all((p >= self.origin) & (p < self.upper_m), axis=-1)
+
+    def index_in_bounds(self, ijk) -> np.ndarray:
+        v = np.atleast_2d(np.asarray(ijk))
+        return np.all((v >= 0) & (v < np.asarray(self.shape)), axis=-1)
+
+    def padded_flat_index(self, ijk) -> np.ndarray:
+        """Flat index into a padded C-order array for voxel indices ``ijk``."""
+        v = np.atleast_2d(np.asarray(ijk, dtype=np.int64)) + 1
+        _, py, pz = self.padded_shape
+        return (v[:, 0] * py + v[:, 1]) * pz + v[:, 2]
+
+    def padded_flat_to_voxel(self, flat) -> np.ndarray:
+        """Inverse of :meth:`padded_flat_index`."""
+        f = np.asarray(flat, dtype=np.int64)
+        _, py, pz = self.padded_shape
+        k = f % pz
+        j = (f // pz) % py
+        i = f // (py * pz)
+        return np.stack([i, j, k], axis=-1) - 1
+
+    # ---------------------------------------------------------------- arrays
+    def new_padded(self, dtype, fill=0, border=None) -> np.ndarray:
+        """A padded array; ``border`` (default ``fill``) fills the padding layer."""
+        a = np.full(self.padded_shape, fill, dtype=dtype)
+        if border is not None and border != fill:
+            a[0, :, :] = border
+            a[-1, :, :] = border
+            a[:, 0, :] = border
+            a[:, -1, :] = border
+            a[:, :, 0] = border
+            a[:, :, -1] = border
+        return a
+
+    @staticmethod
+    def interior(padded: np.ndarray) -> np.ndarray:
+        """The unpadded view of a padded array."""
+        return padded[1:-1, 1:-1, 1:-1]
+
+
+def estimate_memory_bytes(grid: VoxelGrid, with_field: bool = True) -> int:
+    """Bytes a world of this grid needs to be built and searched."""
+    per = WORLD_BYTES_PER_VOXEL + SEARCH_BYTES_PER_VOXEL + (FIELD_BYTES_PER_VOXEL if with_field else 0)
+    return grid.n_padded * per
+
+
+def available_memory_bytes() -> int:
+    """Memory available to this process (MemAvailable, falls back to total)."""
+    try:
+        with open("/proc/meminfo") as fh:
+            info = {line.split(":")[0]: int(line.split()[1]) * 1024 for line in fh}
+        return info.get("MemAvailable", info.get("MemTotal"))
+    except OSError:  # pragma: no cover - non-Linux
+        import os
+
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+
+
+def check_memory(grid: VoxelGrid, field: str = "world", fraction: float = 0.8, with_field: bool = True) -> None:
+    """Refuse a grid whose estimated footprint exceeds ``fraction`` of free memory."""
+    need = estimate_memory_bytes(grid, with_field)
+    have = available_memory_bytes()
+    if need > fraction * have:
+        raise InputError(
+            field,
+            f"a {grid.shape[0]}x{grid.shape[1]}x{grid.shape[2]} voxel world needs about "
+            f"{need / 2**30:.1f} GiB to build and search, but only {have / 2**30:.1f} GiB is available "
+            f"(limit {fraction:.0%}); use a coarser resolution or a smaller world",
+        )

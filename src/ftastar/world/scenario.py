@@ -1,0 +1,254 @@
+"""Scenario files: YAML validated with pydantic.
+
+A scenario names a world (box, resolution, obstacles, optional voxel map or
+seabed terrain), a start and a goal in metres, and optionally a vehicle and a
+planner section.  Unknown keys are errors.  Validation errors are turned into
+:class:`~ftastar.errors.InputError` naming the field, e.g.
+``world.obstacles[2].radius: must be > 0 (got -3.0)``.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal, Union
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+
+from ..errors import InputError
+
+Vec3 = tuple[float, float, float]
+Vec2 = tuple[float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+def _finite(v, name="value"):
+    vals = v if isinstance(v, (tuple, list)) else (v,)
+    for x in vals:
+        if x is None:
+            continue
+        if not math.isfinite(float(x)):
+            raise ValueError(f"must be finite (got {x})")
+    return v
+
+
+class SphereSpec(_Strict):
+    type: Literal["sphere"]
+    center: Vec3
+    radius: float = Field(gt=0)
+    _c = field_validator("center", "radius")(_finite)
+
+
+class BoxSpec(_Strict):
+    type: Literal["box"]
+    min: Vec3
+    max: Vec3
+    _c = field_validator("min", "max")(_finite)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if any(hi <= lo for lo, hi in zip(self.min, self.max)):
+            raise ValueError(f"max must exceed min on every axis (min={list(self.min)}, max={list(self.max)})")
+        return self
+
+
+class CylinderSpec(_Strict):
+    """Vertical cylinder: ``center`` is (x, y); it spans ``z_min``..``z_max``."""
+
+    type: Literal["cylinder"]
+    center: Vec2
+    radius: float = Field(gt=0)
+    z_min: float
+    z_max: float
+    _c = field_validator("center", "radius", "z_min", "z_max")(_finite)
+
+    @model_validator(mode="after")
+    def _order(self):
+        if self.z_max <= self.z_min:
+            raise ValueError(f"z_max must exceed z_min (z_min={self.z_min}, z_max={self.z_max})")
+        return self
+
+
+class EllipsoidSpec(_Strict):
+    type: Literal["ellipsoid"]
+    center: Vec3
+    radii: Vec3
+    _c = field_validator("center", "radii")(_finite)
+
+    @field_validator("radii")
+    @classmethod
+    def _pos(cls, v):
+        if any(r <= 0 for r in v):
+            raise ValueError(f"every radius must be > 0 (got {list(v)})")
+        return v
+
+
+ObstacleSpec = Annotated[Union[SphereSpec, BoxSpec, CylinderSpec, EllipsoidSpec], Field(discriminator="type")]
+
+
+class TerrainSpec(_Strict):
+    """Seabed terrain (see :mod:`ftastar.world.terrain`)."""
+
+    source: str  # 'topobathy' (matplotlib sample), or a file path (.nc, .tif, .npz, .npy)
+    region: tuple[float, float, float, float] | None = None  # lon_min, lon_max, lat_min, lat_max (deg)
+    variable: str | None = None
+    min_altitude_m: float = Field(default=5.0, ge=0)
+    max_depth_m: float | None = Field(default=None, gt=0)
+    min_depth_m: float | None = Field(default=None, ge=0)
+    cell_size_m: float | None = Field(default=None, gt=0)
+    land_value: float | None = None
+
+
+class WorldSpec(_Strict):
+    size: Vec3 | None = None
+    origin: Vec3 = (0.0, 0.0, 0.0)
+    resolution: float | Vec3 = 1.0
+    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    voxel_map: str | None = None
+    terrain: TerrainSpec | None = None
+    _c = field_validator("size", "origin", "resolution")(_finite)
+
+    @field_validator("size")
+    @classmethod
+    def _size(cls, v):
+        if v is not None and any(s <= 0 for s in v):
+            raise ValueError(f"every size must be > 0 (got {list(v)})")
+        return v
+
+    @field_validator("resolution")
+    @classmethod
+    def _res(cls, v):
+        vals = v if isinstance(v, tuple) else (v,)
+        if any(r <= 0 for r in vals):
+            raise ValueError(f"must be > 0 (got {v})")
+        return v
+
+    @model_validator(mode="after")
+    def _need_size(self):
+        if self.size is None and self.voxel_map is None and self.terrain is None:
+            raise ValueError("give 'size' ([X, Y, Z] metres), a 'voxel_map' or a 'terrain'")
+        return self
+
+    @property
+    def resolution_xyz(self) -> Vec3:
+        r = self.resolution
+        return r if isinstance(r, tuple) else (r, r, r)
+
+
+class VehicleSpec(BaseModel):
+    """Vehicle selection and overrides.  ``model`` picks a vehicle; other keys
+    override its parameters (validated by the vehicle factory)."""
+
+    model_config = ConfigDict(extra="allow", frozen=True)
+    model: str = "px210"
+    safety_margin_m: float = Field(default=1.0, ge=0)
+    conservative_inflation: bool = True
+
+
+class PlannerSpec(BaseModel):
+    model_config = ConfigDict(extra="allow", frozen=True)
+    name: str = "astar"
+
+
+class Scenario(_Strict):
+    name: str
+    description: str = ""
+    world: WorldSpec
+    start: Vec3 | None = None
+    goal: Vec3 | None = None
+    start_latlon: Vec3 | None = None  # lat (deg), lon (deg), depth (m, positive down)
+    goal_latlon: Vec3 | None = None
+    vehicle: VehicleSpec = Field(default_factory=VehicleSpec)
+    planner: PlannerSpec = Field(default_factory=PlannerSpec)
+    source_path: str | None = Field(default=None, exclude=True)
+    _c = field_validator("start", "goal", "start_latlon", "goal_latlon")(_finite)
+
+    @model_validator(mode="after")
+    def _endpoints(self):
+        for which in ("start", "goal"):
+            if getattr(self, which) is None and getattr(self, which + "_latlon") is None:
+                raise ValueError(f"'{which}' ([x, y, z] metres) is required")
+        return self
+
+    def content_hash(self) -> str:
+        """Stable hash of the scenario content (for result stores)."""
+        blob = json.dumps(self.model_dump(mode="json"), sort_keys=True).encode()
+        return hashlib.sha256(blob).hexdigest()[:16]
+
+
+# ------------------------------------------------------------------ loading
+def _loc(loc: tuple) -> str:
+    out = ""
+    for part in loc:
+        if isinstance(part, int):
+            out += f"[{part}]"
+        elif part in ("sphere", "box", "cylinder", "ellipsoid", "float", "tuple[float, float, float]"):
+            continue  # discriminator / union branch names are noise
+        else:
+            out += ("." if out else "") + str(part)
+    return out
+
+
+def _format_validation(err: ValidationError) -> InputError:
+    e = err.errors()[0]
+    field = _loc(e["loc"])
+    msg = e["msg"].removeprefix("Value error, ")
+    if e["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif e["type"] == "union_tag_invalid":
+        msg = f"unknown obstacle type {e.get('input', {}).get('type')!r}; allowed: sphere, box, cylinder, ellipsoid"
+    elif e["type"] == "union_tag_not_found":
+        msg = "missing 'type' (sphere, box, cylinder or ellipsoid)"
+    elif e["type"] == "missing":
+        msg = "required key is missing"
+    if "input" in e and e["type"] not in ("extra_forbidden", "missing", "union_tag_invalid") and not isinstance(e["input"], dict):
+        msg += f" (got {e['input']!r})"
+    return InputError(field or "scenario", msg)
+
+
+def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
+    if not isinstance(data, dict):
+        raise InputError(source or "scenario", "a scenario must be a YAML mapping")
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as err:
+        raise _format_validation(err) from None
+    if source:
+        sc = sc.model_copy(update={"source_path": source})
+    return sc
+
+
+def bundled_dir() -> Path:
+    return Path(str(resources.files("ftastar.world") / "scenarios"))
+
+
+def bundled_names() -> list[str]:
+    return sorted(p.stem for p in bundled_dir().glob("*.yaml"))
+
+
+def load_scenario(name_or_path: str | Path) -> Scenario:
+    """Load a scenario from a YAML file path or a bundled name (e.g. ``paper-6``)."""
+    p = Path(name_or_path)
+    if not p.is_file():
+        cand = bundled_dir() / f"{name_or_path}.yaml"
+        if cand.is_file():
+            p = cand
+        else:
+            raise InputError(
+                "scenario",
+                f"{str(name_or_path)!r} is neither a file nor a bundled scenario; bundled: {', '.join(bundled_names())}",
+            )
+    try:
+        data = yaml.safe_load(p.read_text())
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f"{p}:{mark.line + 1}" if mark else str(p)
+        raise InputError(where, f"invalid YAML: {getattr(err, 'problem', err)}") from None
+    return scenario_from_dict(data, str(p))

@@ -1,0 +1,18 @@
+name: paper-6
+description: "Paper Table 3, working condition 1: six obstacles (spheres, boxes, a vertical cylinder, an ellipsoid) across the start-goal diagonal of a 400 m cube at 1 m voxels."
+world:
+  size: [400, 400, 400]
+  resolution: 1.0
+  obstacles:
+    - {type: sphere, center: [115, 118, 112], radius: 32}
+    - {type: box, min: [180, 172, 185], max: [222, 232, 228]}
+    - {type: cylinder, center: [292, 285], radius: 24, z_min: 220, z_max: 340}
+    - {type: ellipsoid, center: [70, 150, 110], radii: [22, 35, 28]}
+    - {type: sphere, center: [240, 160, 150], radius: 30}
+    - {type: box, min: [150, 240, 110], max: [190, 300, 200]}
+start: [20, 20, 20]
+# Table 3 gives the destination (480, 480, 480), outside its own 400 m map; we use the
+# mirror image of the start about the map centre (docs/decisions.md, D1).
+goal: [380, 380, 380]
+vehicle: {model: px210}
+planner: {name: astar}

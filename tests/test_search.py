@@ -1,0 +1,166 @@
+"""The A* kernel against independent oracles: scipy Dijkstra on small grids, MovingAI optima."""
+
+import numpy as np
+import pytest
+from scipy.sparse.csgraph import dijkstra
+
+from conftest import grid_graph, voxel3d
+from ftastar.search import HEUR_ZERO, CostModel, GridSearchSpace
+from ftastar.search.kernel import move_tables
+from ftastar.world.grid import VoxelGrid
+
+
+def make_space(blocked, res=(1.0, 1.0, 1.0), connectivity=26):
+    g = VoxelGrid((0, 0, 0), res, blocked.shape)
+    b = g.new_padded(np.uint8, 0, border=1)
+    VoxelGrid.interior(b)[:] = blocked
+    return g, GridSearchSpace(g, b, connectivity)
+
+
+def legal_move(blocked, a, b):
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    if np.any(np.abs(np.asarray(a) - b) > 1):
+        return False
+    return not blocked[lo[0]:hi[0] + 1, lo[1]:hi[1] + 1, lo[2]:hi[2] + 1].any()
+
+
+@pytest.mark.parametrize("connectivity", [26, 18, 6])
+@pytest.mark.parametrize("seed", range(4))
+def test_astar_equals_dijkstra_on_random_grids(seed, connectivity):
+    rng = np.random.default_rng(seed)
+    shape = tuple(rng.integers(6, 14, size=3))
+    res = (1.0, 1.0, 1.0) if seed % 2 == 0 else (1.0, 1.5, 0.5)  # anisotropic voxels too
+    blocked = rng.random(shape) < 0.3
+    g, space = make_space(blocked, res, connectivity)
+    graph = grid_graph(blocked, res, connectivity)
+    free = np.argwhere(~blocked)
+    for _ in range(12):
+        s, t = free[rng.integers(len(free), size=2)]
+        dist = dijkstra(graph, indices=np.ravel_multi_index(s, shape))[np.ravel_multi_index(t, shape)]
+        out = space.search(s, t)
+        if np.isinf(dist):
+            assert out.status == "no_path"
+            continue
+        assert out.status == "found"
+        assert out.cost == pytest.approx(dist, rel=1e-9, abs=1e-9)
+        # the returned path is legal and its length is the reported cost
+        vox = out.voxels
+        assert (vox[0] == s).all() and (vox[-1] == t).all()
+        steps = np.diff(vox, axis=0)
+        assert all(legal_move(blocked, a, b) for a, b in zip(vox[:-1], vox[1:]))
+        assert np.sqrt(((steps * res) ** 2).sum(1)).sum() == pytest.approx(dist, rel=1e-9)
+        # Dijkstra mode of the same kernel agrees, with at least as many expansions
+        out0 = space.search(s, t, CostModel(heuristic=HEUR_ZERO))
+        assert out0.cost == pytest.approx(dist, rel=1e-9)
+        assert out0.expanded >= out.expanded
+
+
+def test_risk_cost_equals_dijkstra_with_same_weights():
+    from ftastar.search import COST_RISK
+
+    rng = np.random.default_rng(7)
+    shape = (10, 9, 8)
+    blocked = rng.random(shape) < 0.25
+    field = rng.random(shape).astype(np.float32)
+    g, space = make_space(blocked)
+    padded = g.new_padded(np.float32, 0)
+    VoxelGrid.interior(padded)[:] = field
+    lam = 3.0
+    graph = grid_graph(blocked, node_cost=field.astype(np.float64), lam=lam)
+    free = np.argwhere(~blocked)
+    for _ in range(15):
+        s, t = free[rng.integers(len(free), size=2)]
+        dist = dijkstra(graph, indices=np.ravel_multi_index(s, shape))[np.ravel_multi_index(t, shape)]
+        out = space.search(s, t, CostModel(mode=COST_RISK, node_cost=padded, params=np.array([lam])))
+        if np.isinf(dist):
+            assert out.status == "no_path"
+        else:
+            # float32 field vs float64 oracle weights
+            assert out.cost == pytest.approx(dist, rel=1e-6)
+
+
+def test_weighted_astar_is_bounded_suboptimal():
+    rng = np.random.default_rng(3)
+    blocked = rng.random((20, 20, 20)) < 0.3
+    g, space = make_space(blocked)
+    free = np.argwhere(~blocked)
+    for _ in range(10):
+        s, t = free[rng.integers(len(free), size=2)]
+        opt = space.search(s, t)
+        w = space.search(s, t, CostModel(heuristic_weight=2.0))
+        assert opt.status == w.status
+        if opt.status == "found":
+            assert opt.cost - 1e-9 <= w.cost <= 2.0 * opt.cost + 1e-9
+
+
+def test_unreachable_goal_is_no_path_after_exhausting_search():
+    blocked = np.zeros((9, 9, 9), bool)
+    blocked[4, :, :] = True  # a wall splits the world
+    g, space = make_space(blocked)
+    out = space.search((0, 0, 0), (8, 8, 8))
+    assert out.status == "no_path" and np.isinf(out.cost)
+    assert out.expanded == 4 * 9 * 9  # every reachable voxel was expanded
+
+
+def test_corner_cutting_is_forbidden():
+    blocked = np.zeros((3, 3, 1), bool)
+    blocked[1, 0, 0] = True  # diagonal (0,0)->(1,1) would cut this corner
+    g, space = make_space(blocked)
+    out = space.search((0, 0, 0), (1, 1, 0))
+    assert out.cost == pytest.approx(2.0)  # two axis moves instead of one sqrt(2)
+
+
+def test_buffers_are_reused_across_queries():
+    rng = np.random.default_rng(11)
+    blocked = rng.random((15, 15, 15)) < 0.2
+    blocked[0, 0, 0] = blocked[14, 14, 14] = blocked[7, 0, 3] = False
+    g, space = make_space(blocked)
+    a = space.search((0, 0, 0), (14, 14, 14))
+    buf = space._g
+    space.search((7, 0, 3), (0, 0, 0))
+    b = space.search((0, 0, 0), (14, 14, 14))
+    assert space._g is buf
+    assert a.cost == b.cost and a.expanded == b.expanded and (a.voxels == b.voxels).all()
+
+
+def test_move_tables():
+    offs, deltas, lens, masks, nbr = move_tables((5, 5, 5), (1, 1, 1), 26)
+    assert len(offs) == 26
+    assert sorted(set(np.round(lens, 6))) == [1.0, round(np.sqrt(2), 6), round(np.sqrt(3), 6)]
+    # bounding box sizes 2, 4, 8 voxels => 1, 3, 7 bits besides the source
+    n_axes = np.abs(deltas).sum(1)
+    bits = np.array([bin(m).count("1") for m in masks])
+    assert (bits[n_axes == 1] == 1).all() and (bits[n_axes == 2] == 3).all() and (bits[n_axes == 3] == 7).all()
+
+
+def test_segment_free_matches_dense_sampling():
+    rng = np.random.default_rng(5)
+    blocked = rng.random((12, 12, 12)) < 0.08
+    g, space = make_space(blocked)
+    for _ in range(300):
+        p, q = rng.uniform(0.01, 11.99, size=(2, 3))
+        t = np.linspace(0, 1, 4000)[:, None]
+        pts = p + t * (q - p)
+        hit = blocked[tuple(np.floor(pts).astype(int).T)].any()
+        free = space.segment_free(p, q)
+        # exact traversal is never more permissive than dense sampling
+        if hit:
+            assert not free
+    # axis-aligned and exact-corner cases
+    blocked = np.zeros((3, 3, 3), bool)
+    blocked[1, 0, 0] = True
+    g, space = make_space(blocked)
+    assert not space.segment_free((0.5, 0.5, 0.5), (1.5, 1.5, 0.5))  # through the corner of the blocked voxel
+    assert space.segment_free((0.5, 1.5, 0.5), (2.5, 1.5, 0.5))
+    assert not space.segment_free((0.5, 0.5, 0.5), (3.5, 0.5, 0.5))  # leaves the grid
+
+
+@pytest.mark.parametrize("name,stride,limit", [("Simple", 40, 250), ("Complex", 100, 100)])
+def test_voxelbench_matches_published_optima(name, stride, limit):
+    from ftastar.experiments.voxelbench import run_voxelbench
+
+    m, s = voxel3d(name)
+    res = run_voxelbench(str(m), str(s), limit=limit, stride=stride)
+    assert res["summary"]["scenarios"] == limit
+    bad = [r for r in res["scenarios"] if not r["match"]]
+    assert bad == []
