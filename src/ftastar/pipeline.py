@@ -86,11 +86,17 @@ def run(setup: Setup, planner_name: str | None = None, params: dict | None = Non
     """Plan a prepared scenario and compute the path metrics."""
     planner = planner_for(setup, planner_name, params)
     result = planner.plan(setup.problem)
-    field = result.stats.pop("_field", None)
-    if field is None:
-        field = getattr(setup.world, "_safety_field", None)
-    metrics = path_metrics(setup.world, result, field)
+    result.stats.pop("_field", None)
+    metrics = path_metrics(setup.world, result, reference_field(setup))
     return result, metrics
+
+
+def reference_field(setup: Setup) -> np.ndarray:
+    """The default-parameter, unit-amplitude safety field every planner's risk integral uses."""
+    from .fields import SafetyFieldParams
+    from .planners.ft_astar import safety_field_for
+
+    return safety_field_for(setup.problem, SafetyFieldParams())[0]
 
 
 def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: bool = True) -> dict:

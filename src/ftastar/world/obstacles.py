@@ -14,7 +14,43 @@ from typing import Iterable, Iterator, Protocol
 
 import numpy as np
 
+from numba import njit
+
 from .grid import VoxelGrid
+
+
+@njit(cache=True)
+def _ellipsoid_sd(x, y, z, c, a, iterations):
+    """Signed distance to an axis-aligned ellipsoid (exact outside; see Ellipsoid)."""
+    n = x.shape[0]
+    out = np.empty(n)
+    a0, a1, a2 = a[0], a[1], a[2]
+    amin = min(a0, min(a1, a2))
+    for i in range(n):
+        p0 = abs(x[i] - c[0])
+        p1 = abs(y[i] - c[1])
+        p2 = abs(z[i] - c[2])
+        k = np.sqrt((p0 / a0) ** 2 + (p1 / a1) ** 2 + (p2 / a2) ** 2)
+        if k <= 1.0:
+            out[i] = -(1.0 - k) * amin
+            continue
+        # root t > 0 of F(t) = sum (a_j p_j / (t + a_j^2))^2 - 1: F is convex and decreasing,
+        # so Newton from t = 0 (F > 0) converges monotonically from the left.
+        t = 0.0
+        for _ in range(iterations):
+            q0 = a0 * p0 / (t + a0 * a0)
+            q1 = a1 * p1 / (t + a1 * a1)
+            q2 = a2 * p2 / (t + a2 * a2)
+            f = q0 * q0 + q1 * q1 + q2 * q2 - 1.0
+            if f <= 1e-12:
+                break
+            df = -2.0 * (q0 * q0 / (t + a0 * a0) + q1 * q1 / (t + a1 * a1) + q2 * q2 / (t + a2 * a2))
+            t -= f / df
+        d0 = p0 - a0 * a0 * p0 / (t + a0 * a0)
+        d1 = p1 - a1 * a1 * p1 / (t + a1 * a1)
+        d2 = p2 - a2 * a2 * p2 / (t + a2 * a2)
+        out[i] = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
+    return out
 
 
 class Obstacle(Protocol):
@@ -107,45 +143,26 @@ class Ellipsoid:
 
     The distance outside is exact: the root ``t`` of
     ``sum((a_i y_i / (t + a_i^2))^2) = 1`` (Eberly, "Distance from a point to
-    an ellipse, an ellipsoid, or a hyperellipsoid") found by vectorised
-    bisection.  Inside, ``-(1 - |p/a|) * min(a)`` is returned: negative, exact
+    an ellipse, an ellipsoid, or a hyperellipsoid") found by monotone Newton
+    iteration, compiled.  Inside, ``-(1 - |p/a|) * min(a)`` is returned: negative, exact
     on the surface and at the centre, and only used to mean "inside".
     """
 
     center: tuple[float, float, float]
     radii: tuple[float, float, float]
     kind: str = "ellipsoid"
-    _iterations: int = 60
+    _iterations: int = 50
 
     @property
     def centre(self) -> np.ndarray:
         return np.asarray(self.center, dtype=np.float64)
 
     def signed_distance(self, x, y, z):
-        a = np.asarray(self.radii, dtype=np.float64)
-        y0 = np.abs(np.asarray(x, float) - self.center[0])
-        y1 = np.abs(np.asarray(y, float) - self.center[1])
-        y2 = np.abs(np.asarray(z, float) - self.center[2])
-        y0, y1, y2 = np.broadcast_arrays(y0, y1, y2)
-        k = np.sqrt((y0 / a[0]) ** 2 + (y1 / a[1]) ** 2 + (y2 / a[2]) ** 2)
-        out = np.empty(y0.shape, dtype=np.float64)
-        inside = k <= 1.0
-        out[inside] = -(1.0 - k[inside]) * a.min()
-        o = ~inside
-        if np.any(o):
-            p = [y0[o], y1[o], y2[o]]
-            lo = np.zeros_like(p[0])
-            hi = np.sqrt((a[0] * p[0]) ** 2 + (a[1] * p[1]) ** 2 + (a[2] * p[2]) ** 2)
-            for _ in range(self._iterations):
-                t = 0.5 * (lo + hi)
-                f = sum((a[i] * p[i] / (t + a[i] ** 2)) ** 2 for i in range(3)) - 1.0
-                pos = f > 0
-                lo = np.where(pos, t, lo)
-                hi = np.where(pos, hi, t)
-            t = 0.5 * (lo + hi)
-            d2 = sum((p[i] - a[i] ** 2 * p[i] / (t + a[i] ** 2)) ** 2 for i in range(3))
-            out[o] = np.sqrt(d2)
-        return out
+        x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
+        out = _ellipsoid_sd(np.ascontiguousarray(x).ravel(), np.ascontiguousarray(y).ravel(),
+                            np.ascontiguousarray(z).ravel(), np.asarray(self.center, float),
+                            np.asarray(self.radii, float), self._iterations)
+        return out.reshape(x.shape)
 
     def aabb(self):
         c = self.centre

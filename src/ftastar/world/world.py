@@ -237,7 +237,8 @@ def build_world(
         b_in = VoxelGrid.interior(blocked)
         rasterize(grid, obstacles, b_in, infl)
         if terrain is not None:
-            terrain.rasterize(grid, b_in, infl)
+            # terrain rasterization is conservative over each voxel's footprint by itself
+            terrain.rasterize(grid, b_in, float(vehicle_radius_m) + float(safety_margin_m))
         if vmap is not None and vmap.blocked.any():
             from scipy.ndimage import distance_transform_edt
 

@@ -1,0 +1,153 @@
+"""Safety potential field around obstacles, paper eq. 18-19.
+
+Eq. 18 is a Gaussian centred on an obstacle's centre,
+``E0 = b / (2 pi sx sy sz) * exp(-(x-xt)^2/(2 sx^2) - ...)``.  For a large or
+non-spherical obstacle the centre is the wrong reference: the potential at the
+surface of a 40 m box would depend on where on the box one stands.  So the
+default *surface* form is the same Gaussian of the distance ``d`` to the
+obstacle surface (from the exact signed distance of the primitive, the Euclidean
+distance transform of a voxel map, or the terrain's distance)::
+
+    E(p) = A * exp(-d(p)^2 / (2 sigma'^2)),  d = max(signed_distance, 0)
+
+with ``A = b / (2 pi sx sy sz)`` the value at the surface (and inside).  The
+literal *centre* form of eq. 18 is kept as ``form="centre"``.  Eq. 19 grows the
+radius of influence with the vehicle's motion:
+``sigma' = sigma (1 + k_v |v| + k_a |dv/dt| + k_tau |tau + tau_E|)``.
+
+Obstacle contributions are summed (superposition of potentials, as in the
+driving-safety-field literature the paper builds on, ref. [29]); ``combine="max"``
+keeps the strongest only.  Values below ``cutoff * A`` are dropped, so only the
+shell within ``sigma' sqrt(2 ln(1/cutoff))`` of an obstacle is computed.
+The field is float32 on the padded grid, ready for the search kernel.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from ..world.grid import VoxelGrid
+from ..world.obstacles import iter_blocks
+
+
+@dataclass(frozen=True)
+class SafetyFieldParams:
+    """Parameters of the safety field (eq. 18-19).
+
+    Attributes
+    ----------
+    sigma_m : float
+        Initial radius of influence sigma (metres), eq. 19.
+    k_v : float
+        Growth per unit speed (s/m).
+    k_a : float
+        Growth per unit acceleration (s^2/m).
+    k_tau : float
+        Growth per newton of thrust plus environmental force (1/N).
+    env_force_n : float
+        Magnitude of the environmental force tau_E (N), e.g. from a current.
+    amplitude : float
+        A = b / (2 pi sx sy sz): the potential at an obstacle surface (dimensionless).
+    form : {"surface", "centre"}
+    combine : {"sum", "max"}
+    cutoff : float
+        Relative threshold below which the field is zero.
+    """
+
+    sigma_m: float = 5.0
+    k_v: float = 0.4
+    k_a: float = 1.0
+    k_tau: float = 0.005
+    env_force_n: float = 0.0
+    amplitude: float = 1.0
+    form: str = "surface"
+    combine: str = "sum"
+    cutoff: float = 1e-3
+
+    def __post_init__(self):
+        if self.sigma_m <= 0:
+            raise ValueError(f"sigma_m must be > 0 (got {self.sigma_m})")
+        for k in ("k_v", "k_a", "k_tau", "env_force_n", "amplitude"):
+            if getattr(self, k) < 0:
+                raise ValueError(f"{k} must be >= 0 (got {getattr(self, k)})")
+        if self.form not in ("surface", "centre"):
+            raise ValueError(f"form must be 'surface' or 'centre' (got {self.form!r})")
+        if self.combine not in ("sum", "max"):
+            raise ValueError(f"combine must be 'sum' or 'max' (got {self.combine!r})")
+        if not 0 < self.cutoff < 1:
+            raise ValueError(f"cutoff must be in (0, 1) (got {self.cutoff})")
+
+
+def dynamic_sigma(params: SafetyFieldParams, speed_m_s: float, accel_m_s2: float, thrust_n: float) -> float:
+    """Eq. 19: the radius of influence grown by speed, acceleration and thrust (metres)."""
+    return params.sigma_m * (1.0 + params.k_v * abs(speed_m_s) + params.k_a * abs(accel_m_s2)
+                             + params.k_tau * (abs(thrust_n) + params.env_force_n))
+
+
+def cutoff_distance(params: SafetyFieldParams, sigma_eff_m: float) -> float:
+    """Distance from the surface beyond which the field is below ``cutoff * A`` (metres)."""
+    return sigma_eff_m * math.sqrt(2.0 * math.log(1.0 / params.cutoff))
+
+
+def gaussian(d_m, sigma_m: float, amplitude: float) -> np.ndarray:
+    """``A exp(-d^2 / (2 sigma^2))`` for distances ``d`` (clipped at 0 inside)."""
+    d = np.maximum(d_m, 0.0)
+    return amplitude * np.exp(-(d * d) / (2.0 * sigma_m * sigma_m))
+
+
+def build_safety_field(world, params: SafetyFieldParams, speed_m_s: float, accel_m_s2: float = 0.0,
+                       thrust_n: float = 0.0) -> tuple[np.ndarray, dict]:
+    """The safety potential on the padded grid (float32) and build statistics.
+
+    Only voxels within the cutoff distance of an obstacle are evaluated, block by
+    block (numpy over x slabs); the voxel-map part uses scipy's exact Euclidean
+    distance transform.
+    """
+    t0 = time.perf_counter()
+    grid: VoxelGrid = world.grid
+    sigma = dynamic_sigma(params, speed_m_s, accel_m_s2, thrust_n)
+    dcut = cutoff_distance(params, sigma)
+    A = params.amplitude
+    floor = np.float32(params.cutoff * A)
+    field = grid.new_padded(np.float32, 0.0)
+    inner = VoxelGrid.interior(field)
+    evaluated = 0
+
+    def accumulate(sl, e):
+        e = e.astype(np.float32)
+        e[e < floor] = 0.0
+        if params.combine == "sum":
+            inner[sl] += e
+        else:
+            np.maximum(inner[sl], e, out=inner[sl])
+
+    sources = list(world.obstacles)
+    if world.terrain is not None:
+        sources.append(world.terrain)
+    for ob in sources:
+        lo, hi = ob.aabb()
+        for sl, xs, ys, zs in iter_blocks(grid, lo - dcut, hi + dcut):
+            if params.form == "surface" or not hasattr(ob, "centre"):
+                e = gaussian(ob.signed_distance(xs, ys, zs), sigma, A)
+            else:
+                c = ob.centre
+                e = A * np.exp(-((xs - c[0]) ** 2 + (ys - c[1]) ** 2 + (zs - c[2]) ** 2) / (2 * sigma * sigma))
+            evaluated += e.size
+            accumulate(sl, e)
+    if world.voxel_map is not None and world.voxel_map.blocked.any():
+        from scipy.ndimage import distance_transform_edt
+
+        d = distance_transform_edt(~world.voxel_map.blocked, sampling=grid.resolution)
+        # centre-to-centre distance; the blocked voxel's face is half a voxel nearer
+        d -= 0.5 * grid.resolution.min()
+        accumulate((slice(None),) * 3, gaussian(d, sigma, A))
+        evaluated += d.size
+        del d
+    stats = {"sigma_eff_m": sigma, "cutoff_m": dcut, "evaluated_voxels": int(evaluated),
+             "nonzero_voxels": int(np.count_nonzero(inner)), "build_s": time.perf_counter() - t0,
+             "bytes": int(field.nbytes)}
+    return field, stats
