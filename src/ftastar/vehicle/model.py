@@ -1,0 +1,724 @@
+"""The AUV: the 4-DOF model of Xu et al. (2024), eq. 5-8, one class per vehicle.
+
+Conventions (see ``docs/vehicle.md``)
+-------------------------------------
+* World frame: ``x``, ``y`` horizontal, ``z`` **up** (height in metres in the world
+  box), the frame the planner uses.  The paper writes its model in NED (z down);
+  every equation of eq. 8 keeps its form in a right-handed z-up frame, only the
+  meaning of the signs changes: heading ``psi`` is measured from +x
+  counter-clockwise, ``r = psi_dot`` is positive counter-clockwise (a left turn),
+  the body frame is x forward, y to port (left), z up, and ``w`` (heave) is
+  positive **up** so that ``z_dot = w``.
+* State ``[x, y, z, psi, u, v, w, r]`` (m, m, m, rad, m/s, m/s, m/s, rad/s), input
+  ``tau = [T_u, T_v, T_w, T_r]`` (N, N, N, N m).  Thrust is saturated inside
+  :meth:`AUV4DOF.derivatives`, so any controller output is admissible.
+* Damping coefficients are the *positive* entries of D(nu) (eq. 7): a force
+  ``X_u u + X_uu |u| u`` opposes the motion.  In SNAME notation (Prestero 2001,
+  Fossen 2011) the same coefficients carry a minus sign (X_u|u| = -X_uu here).
+  The optional added-mass terms ``X_udot`` ... are stored the same way, as
+  non-negative magnitudes (``X_udot = -X_u_dot`` in SNAME notation); the paper's
+  M (eq. 5) has none, so they default to 0.
+
+Dynamics, with ``m_u = m + X_udot``, ``m_v = m + Y_vdot``, ``m_w = m + Z_wdot``,
+``I = I_z + N_rdot`` (all added-mass terms 0 reproduces eq. 8 exactly)::
+
+    m_u u_dot = T_u + m_v v r - X_u u - X_uu |u| u
+    m_v v_dot = T_v - m_u u r - Y_v v - Y_vv |v| v
+    m_w w_dot = T_w - Z_w w - Z_ww |w| w
+    I   r_dot = T_r - N_r r - N_rr |r| r
+
+With added mass the Munk moment ``(Y_vdot - X_udot) u v`` of C_A is left out,
+as in Fossen's ``remus100.py``: on a real hull it is largely balanced by fin
+and body lift, which the paper's model does not have either.
+
+The compiled pieces (:func:`derivatives_kernel`, :func:`rk4_step`) take the
+parameters as a float64 vector (:meth:`AUV4DOF.params_array`, indices ``P_*``).
+"""
+
+from __future__ import annotations
+
+import functools
+import hashlib
+import math
+import os
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Callable
+
+import numpy as np
+from numba import njit
+
+from ..errors import InputError
+
+# ---------------------------------------------------------------------------
+# numba on-disk cache keyed on all kernel sources
+# ---------------------------------------------------------------------------
+# numba invalidates a cached function only when *its own* source file changes.
+# The compiled loop in simulate.py inlines functions of model.py and guidance.py,
+# so an edit there would silently leave a stale simulate kernel on disk.  The
+# locators below (tried before numba's own, for files of this directory only)
+# stamp every vehicle kernel with a hash of all three files.  If numba's
+# internals differ, nothing is installed and numba's default applies.
+_HERE = os.path.dirname(os.path.abspath(__file__))
+_KERNEL_SOURCES = ("model.py", "guidance.py", "simulate.py")
+
+
+@functools.lru_cache(maxsize=None)
+def _sources_hash(stats: tuple) -> bytes:
+    h = hashlib.sha256()
+    for name in _KERNEL_SOURCES:
+        try:
+            with open(os.path.join(_HERE, name), "rb") as fh:
+                h.update(fh.read())
+        except OSError:
+            h.update(b"missing:" + name.encode())
+    return h.digest()
+
+
+def _kernel_sources_stamp() -> bytes:
+    stats = []
+    for name in _KERNEL_SOURCES:
+        try:
+            st = os.stat(os.path.join(_HERE, name))
+            stats.append((name, st.st_mtime_ns, st.st_size))
+        except OSError:
+            stats.append((name, 0, 0))
+    return _sources_hash(tuple(stats))
+
+
+def _install_cache_locators() -> None:
+    try:
+        from numba.core import caching
+
+        impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
+        classes = impl._locator_classes
+        bases = [b for b in (getattr(caching, "UserProvidedCacheLocator", None)
+                             or getattr(caching, "_UserProvidedCacheLocator", None),
+                             getattr(caching, "InTreeCacheLocator", None)
+                             or getattr(caching, "_InTreeCacheLocator", None)) if b is not None]
+    except Exception:  # pragma: no cover - other numba versions
+        return
+    if any(getattr(c, "_ftastar_vehicle", False) for c in classes):
+        return
+    made = []
+    for base in bases:
+        def _make(base=base):
+            class _Locator(base):
+                _ftastar_vehicle = True
+
+                def get_source_stamp(self):
+                    return _kernel_sources_stamp()
+
+                @classmethod
+                def from_function(cls, py_func, py_file):
+                    if os.path.dirname(os.path.abspath(py_file)) != _HERE:
+                        return None
+                    return super().from_function(py_func, py_file)
+
+            _Locator.__name__ = "FtastarVehicle" + base.__name__.lstrip("_")
+            return _Locator
+
+        made.append(_make())
+    classes[0:0] = made
+
+
+_install_cache_locators()
+
+#: One international knot in m/s.
+KNOT_M_S = 1852.0 / 3600.0
+#: Sea-water density used for every derived coefficient (Fossen's simulator value).
+RHO_SEAWATER = 1026.0
+
+# ---------------------------------------------------------------------------
+# Parameter vector layout for the compiled kernels
+# ---------------------------------------------------------------------------
+P_M = 0
+P_IZ = 1
+P_XUD = 2
+P_YVD = 3
+P_ZWD = 4
+P_NRD = 5
+P_XU = 6
+P_XUU = 7
+P_YV = 8
+P_YVV = 9
+P_ZW = 10
+P_ZWW = 11
+P_NR = 12
+P_NRR = 13
+P_TU_MAX = 14
+P_TU_REV = 15
+P_TV_MAX = 16
+P_TW_MAX = 17
+P_TR_MAX = 18
+N_PARAMS = 19
+
+
+@njit(cache=True)
+def _clip(x, lo, hi):
+    if x < lo:
+        return lo
+    if x > hi:
+        return hi
+    return x
+
+
+@njit(cache=True)
+def saturate_tau(tau, p, out):
+    """Clip ``tau`` (4,) to the thrust envelope of parameter vector ``p`` into ``out``."""
+    out[0] = _clip(tau[0], -p[P_TU_REV], p[P_TU_MAX])
+    out[1] = _clip(tau[1], -p[P_TV_MAX], p[P_TV_MAX])
+    out[2] = _clip(tau[2], -p[P_TW_MAX], p[P_TW_MAX])
+    out[3] = _clip(tau[3], -p[P_TR_MAX], p[P_TR_MAX])
+
+
+@njit(cache=True)
+def derivatives_kernel(state, tau, p, out):
+    """State derivative of eq. 8 (+ optional added mass) into ``out`` (8,).
+
+    ``tau`` is saturated here.
+    """
+    psi = state[3]
+    u = state[4]
+    v = state[5]
+    w = state[6]
+    r = state[7]
+    tu = _clip(tau[0], -p[P_TU_REV], p[P_TU_MAX])
+    tv = _clip(tau[1], -p[P_TV_MAX], p[P_TV_MAX])
+    tw = _clip(tau[2], -p[P_TW_MAX], p[P_TW_MAX])
+    tr = _clip(tau[3], -p[P_TR_MAX], p[P_TR_MAX])
+    mu = p[P_M] + p[P_XUD]
+    mv = p[P_M] + p[P_YVD]
+    mw = p[P_M] + p[P_ZWD]
+    iz = p[P_IZ] + p[P_NRD]
+    c = math.cos(psi)
+    s = math.sin(psi)
+    # kinematics, eq. 8 / eq. 11 with phi = theta = 0
+    out[0] = u * c - v * s
+    out[1] = u * s + v * c
+    out[2] = w
+    out[3] = r
+    # kinetics, eq. 8
+    out[4] = (tu + mv * v * r - p[P_XU] * u - p[P_XUU] * abs(u) * u) / mu
+    out[5] = (tv - mu * u * r - p[P_YV] * v - p[P_YVV] * abs(v) * v) / mv
+    out[6] = (tw - p[P_ZW] * w - p[P_ZWW] * abs(w) * w) / mw
+    out[7] = (tr - p[P_NR] * r - p[P_NRR] * abs(r) * r) / iz
+
+
+@njit(cache=True)
+def rk4_step(state, tau, p, dt, work):
+    """One classic fixed-step RK4 step in place; ``tau`` is held over the step.
+
+    ``work`` is a (5, 8) scratch array.
+    """
+    k1 = work[0]
+    k2 = work[1]
+    k3 = work[2]
+    k4 = work[3]
+    tmp = work[4]
+    derivatives_kernel(state, tau, p, k1)
+    for i in range(8):
+        tmp[i] = state[i] + 0.5 * dt * k1[i]
+    derivatives_kernel(tmp, tau, p, k2)
+    for i in range(8):
+        tmp[i] = state[i] + 0.5 * dt * k2[i]
+    derivatives_kernel(tmp, tau, p, k3)
+    for i in range(8):
+        tmp[i] = state[i] + dt * k3[i]
+    derivatives_kernel(tmp, tau, p, k4)
+    for i in range(8):
+        state[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
+
+
+def _steady_speed(lin: float, quad: float, force: float) -> float:
+    """Solve ``lin * x + quad * |x| x = force`` for x (odd in ``force``)."""
+    f = abs(float(force))
+    if f == 0.0:
+        return 0.0
+    if quad > 0.0:
+        # numerically stable root of quad x^2 + lin x - f = 0
+        x = 2.0 * f / (lin + math.sqrt(lin * lin + 4.0 * quad * f))
+    else:
+        x = f / lin
+    return math.copysign(x, force)
+
+
+# ---------------------------------------------------------------------------
+# User-facing holders
+# ---------------------------------------------------------------------------
+@dataclass(frozen=True)
+class VehicleLimits:
+    """Derived limits the planner consumes (all SI).
+
+    ``min_turning_radius_m`` is at ``cruise_speed_m_s``; ``max_pitch_rad`` is the
+    largest steady flight-path (climb/dive) angle at cruise; ``max_accel_m_s2``
+    bounds ``||nu_dot||`` (linear part) from rest at full thrust on every
+    channel; ``max_thrust_n`` is ``||(T_u_max, T_v_max, T_w_max)||``.
+    """
+
+    radius_m: float
+    cruise_speed_m_s: float
+    max_speed_m_s: float
+    min_turning_radius_m: float
+    max_pitch_rad: float
+    max_accel_m_s2: float
+    max_thrust_n: float
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass(frozen=True)
+class SteadyTurn:
+    """Steady turn at full yaw moment: body velocities, thrusts and radius."""
+
+    u: float
+    v: float
+    r: float
+    T_u: float
+    T_v: float
+    radius_m: float
+    speed_limited: bool  # True if T_u_max could not hold the requested surge speed
+
+
+_NONNEG_FIELDS = (
+    "X_udot", "Y_vdot", "Z_wdot", "N_rdot",
+    "X_u", "X_uu", "Y_v", "Y_vv", "Z_w", "Z_ww", "N_r", "N_rr",
+    "T_u_reverse_max", "T_v_max", "T_w_max", "diameter_m",
+)
+_POSITIVE_FIELDS = ("mass_kg", "Iz_kg_m2", "T_u_max", "T_r_max", "radius_m", "length_m", "cruise_speed_m_s")
+
+
+@dataclass(frozen=True)
+class AUV4DOF:
+    """Four-DOF (surge, sway, heave, yaw) AUV of Xu et al. (2024), eq. 5-8.
+
+    All coefficients are SI and non-negative; see the module docstring for the
+    sign convention and ``docs/vehicle.md`` for the PX-210 values and sources.
+    ``T_v_max = 0`` is an underactuated torpedo (no sway thrust).
+    """
+
+    mass_kg: float
+    Iz_kg_m2: float
+    X_u: float
+    X_uu: float
+    Y_v: float
+    Y_vv: float
+    Z_w: float
+    Z_ww: float
+    N_r: float
+    N_rr: float
+    T_u_max: float
+    T_r_max: float
+    T_w_max: float
+    T_v_max: float = 0.0
+    T_u_reverse_max: float = 0.0
+    X_udot: float = 0.0
+    Y_vdot: float = 0.0
+    Z_wdot: float = 0.0
+    N_rdot: float = 0.0
+    radius_m: float = 1.0
+    length_m: float = 2.0
+    diameter_m: float = 0.25
+    cruise_speed_m_s: float = 3.0 * KNOT_M_S
+    name: str = "auv"
+
+    # -- validation ---------------------------------------------------------
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            val = getattr(self, f.name)
+            if f.name == "name":
+                if not isinstance(val, str) or not val:
+                    raise InputError("vehicle.name", f"must be a non-empty string, got {val!r}")
+                continue
+            if isinstance(val, bool) or not isinstance(val, (int, float, np.integer, np.floating)):
+                raise InputError(f"vehicle.{f.name}", f"must be a number, got {val!r}")
+            x = float(val)
+            if not math.isfinite(x):
+                raise InputError(f"vehicle.{f.name}", f"must be finite, got {val!r}")
+            if f.name in _POSITIVE_FIELDS and not x > 0.0:
+                raise InputError(f"vehicle.{f.name}", f"must be > 0, got {val!r}")
+            if f.name in _NONNEG_FIELDS and x < 0.0:
+                raise InputError(
+                    f"vehicle.{f.name}",
+                    f"must be >= 0 (damping and added mass are magnitudes, thrust limits are "
+                    f"absolute values), got {val!r}",
+                )
+            object.__setattr__(self, f.name, x)
+        for lin, quad in (("X_u", "X_uu"), ("Y_v", "Y_vv"), ("Z_w", "Z_ww"), ("N_r", "N_rr")):
+            if getattr(self, lin) + getattr(self, quad) <= 0.0:
+                raise InputError(
+                    f"vehicle.{quad}",
+                    f"{lin} and {quad} are both 0: the channel has no damping and no finite steady speed",
+                )
+        if self.cruise_speed_m_s > self.max_speed_m_s * (1.0 + 1e-12):
+            raise InputError(
+                "vehicle.cruise_speed_m_s",
+                f"{self.cruise_speed_m_s:.4g} m/s exceeds the top speed {self.max_speed_m_s:.4g} m/s "
+                f"reachable with T_u_max = {self.T_u_max:.4g} N",
+            )
+
+    # -- compiled-kernel interface -----------------------------------------
+    def params_array(self) -> np.ndarray:
+        """Parameters as the float64 vector the compiled kernels read (``P_*`` indices)."""
+        p = np.empty(N_PARAMS, dtype=np.float64)
+        p[P_M] = self.mass_kg
+        p[P_IZ] = self.Iz_kg_m2
+        p[P_XUD] = self.X_udot
+        p[P_YVD] = self.Y_vdot
+        p[P_ZWD] = self.Z_wdot
+        p[P_NRD] = self.N_rdot
+        p[P_XU] = self.X_u
+        p[P_XUU] = self.X_uu
+        p[P_YV] = self.Y_v
+        p[P_YVV] = self.Y_vv
+        p[P_ZW] = self.Z_w
+        p[P_ZWW] = self.Z_ww
+        p[P_NR] = self.N_r
+        p[P_NRR] = self.N_rr
+        p[P_TU_MAX] = self.T_u_max
+        p[P_TU_REV] = self.T_u_reverse_max
+        p[P_TV_MAX] = self.T_v_max
+        p[P_TW_MAX] = self.T_w_max
+        p[P_TR_MAX] = self.T_r_max
+        return p
+
+    # -- model ----------------------------------------------------------------
+    def derivatives(self, state, tau) -> np.ndarray:
+        """``state_dot`` for ``state = [x, y, z, psi, u, v, w, r]`` and ``tau = [T_u, T_v, T_w, T_r]``.
+
+        Thrust is saturated to the vehicle's envelope first.
+        """
+        s = np.ascontiguousarray(state, dtype=np.float64).reshape(8)
+        t = np.ascontiguousarray(tau, dtype=np.float64).reshape(4)
+        out = np.empty(8, dtype=np.float64)
+        derivatives_kernel(s, t, self.params_array(), out)
+        return out
+
+    def saturate(self, tau) -> np.ndarray:
+        """``tau`` clipped to the thrust envelope."""
+        t = np.ascontiguousarray(tau, dtype=np.float64).reshape(4)
+        out = np.empty(4, dtype=np.float64)
+        saturate_tau(t, self.params_array(), out)
+        return out
+
+    @staticmethod
+    def kinematics(psi, nu) -> np.ndarray:
+        """World-frame ``[x_dot, y_dot, z_dot, psi_dot]`` from body ``nu = [u, v, w, r]``.
+
+        Eq. 11 / 13 with ``phi = theta = 0``: the body velocity is rotated by
+        ``R_z(psi)``; ``z_dot = w`` (z up), ``psi_dot = r``.  Vectorised: ``psi``
+        (...,) and ``nu`` (..., 4).
+        """
+        psi = np.asarray(psi, dtype=np.float64)
+        nu = np.asarray(nu, dtype=np.float64)
+        u, v, w, r = nu[..., 0], nu[..., 1], nu[..., 2], nu[..., 3]
+        c, s = np.cos(psi), np.sin(psi)
+        return np.stack([u * c - v * s, u * s + v * c, w, r], axis=-1)
+
+    # -- steady states --------------------------------------------------------
+    def steady_surge_speed(self, T_u: float, saturate: bool = False) -> float:
+        """Analytic root of ``X_u u + X_uu |u| u = T_u`` (pure surge, v = r = 0).
+
+        ``saturate=True`` first clips ``T_u`` to ``[-T_u_reverse_max, T_u_max]``.
+        """
+        if saturate:
+            T_u = min(max(T_u, -self.T_u_reverse_max), self.T_u_max)
+        return _steady_speed(self.X_u, self.X_uu, T_u)
+
+    def steady_heave_speed(self, T_w: float) -> float:
+        """Root of ``Z_w w + Z_ww |w| w = T_w``."""
+        return _steady_speed(self.Z_w, self.Z_ww, T_w)
+
+    def steady_yaw_rate(self, T_r: float) -> float:
+        """Root of ``N_r r + N_rr |r| r = T_r`` (the steady yaw rate under ``T_r``)."""
+        return _steady_speed(self.N_r, self.N_rr, T_r)
+
+    def steady_sway_speed(self, force: float) -> float:
+        """Root of ``Y_v v + Y_vv |v| v = force``."""
+        return _steady_speed(self.Y_v, self.Y_vv, force)
+
+    def surge_drag(self, u: float) -> float:
+        return self.X_u * u + self.X_uu * abs(u) * u
+
+    @property
+    def is_underactuated(self) -> bool:
+        return self.T_v_max == 0.0
+
+    @property
+    def max_speed_m_s(self) -> float:
+        """Steady straight-line surge speed at ``T_u_max``."""
+        return _steady_speed(self.X_u, self.X_uu, self.T_u_max)
+
+    @property
+    def max_yaw_rate_rad_s(self) -> float:
+        """Steady yaw rate at ``T_r_max`` (yaw is decoupled in eq. 8)."""
+        return self.steady_yaw_rate(self.T_r_max)
+
+    @property
+    def max_heave_speed_m_s(self) -> float:
+        """Steady heave speed at ``T_w_max``."""
+        return self.steady_heave_speed(self.T_w_max)
+
+    @property
+    def max_pitch_rad(self) -> float:
+        """Largest steady flight-path angle at cruise: ``atan(w_max / u_cruise)``.
+
+        The 4-DOF model keeps theta = 0; the vehicle climbs by heave, so this is
+        the steepest path slope it can hold while cruising.
+        """
+        return math.atan2(self.max_heave_speed_m_s, self.cruise_speed_m_s)
+
+    @property
+    def max_accel_m_s2(self) -> float:
+        """Bound on ``||(u_dot, v_dot, w_dot)||`` from rest at full thrust on every channel."""
+        au = self.T_u_max / (self.mass_kg + self.X_udot)
+        av = self.T_v_max / (self.mass_kg + self.Y_vdot)
+        aw = self.T_w_max / (self.mass_kg + self.Z_wdot)
+        return math.sqrt(au * au + av * av + aw * aw)
+
+    @property
+    def max_thrust_n(self) -> float:
+        """``||(T_u_max, T_v_max, T_w_max)||`` (force channels only; T_r is a moment)."""
+        return math.sqrt(self.T_u_max**2 + self.T_v_max**2 + self.T_w_max**2)
+
+    def steady_turn(self, speed_m_s: float | None = None) -> SteadyTurn:
+        """Steady turn at full yaw moment ``T_r_max`` with the surge speed held at ``speed_m_s``.
+
+        Solves the steady state of eq. 8 (``nu_dot = 0``) with ``T_r = T_r_max``:
+
+        * yaw:   ``N_r r + N_rr |r| r = T_r_max`` (decoupled, so ``r = max_yaw_rate_rad_s``)
+        * sway:  ``m_u u r + Y_v v + Y_vv |v| v = T_v`` with ``T_v = 0`` when
+          underactuated (the vehicle skids outwards, v opposite to u r), and
+          ``T_v = m_u u r`` clipped to ``T_v_max`` when fully actuated (the sway
+          controller cancels the centripetal term, v = 0);
+        * surge: ``T_u = X_u u + X_uu |u| u - m_v v r``; if that exceeds
+          ``T_u_max``, ``u`` is lowered until it does not (``speed_limited``).
+
+        The path radius is ``R = sqrt(u^2 + v^2) / |r|`` (course rate = r in a
+        steady turn).
+        """
+        u_req = self.cruise_speed_m_s if speed_m_s is None else float(speed_m_s)
+        if not math.isfinite(u_req) or u_req < 0.0:
+            raise InputError("speed_m_s", f"must be a finite speed >= 0, got {speed_m_s!r}")
+        if u_req > self.max_speed_m_s * (1.0 + 1e-9):
+            raise InputError(
+                "speed_m_s", f"{u_req:.4g} m/s exceeds the top speed {self.max_speed_m_s:.4g} m/s"
+            )
+        u_req = min(u_req, self.max_speed_m_s)
+
+        def at(u: float) -> tuple[float, float, float, float]:
+            v, r, tv = self._turn_vr(u)
+            tu = self.surge_drag(u) - (self.mass_kg + self.Y_vdot) * v * r
+            return v, r, tv, tu
+
+        v, r, tv, tu = at(u_req)
+        limited = False
+        u = u_req
+        if tu > self.T_u_max:
+            from scipy.optimize import brentq
+
+            limited = True
+            u = brentq(lambda x: at(x)[3] - self.T_u_max, 0.0, u_req, xtol=1e-12, rtol=1e-12)
+            v, r, tv, tu = at(u)
+        radius = math.hypot(u, v) / abs(r) if r != 0.0 else math.inf
+        return SteadyTurn(u=u, v=v, r=r, T_u=tu, T_v=tv, radius_m=radius, speed_limited=limited)
+
+    def _turn_vr(self, u: float) -> tuple[float, float, float]:
+        """Steady (v, r, T_v) at surge speed ``u`` and ``T_r = +T_r_max``."""
+        r = self.steady_yaw_rate(self.T_r_max)  # yaw is decoupled (no Munk moment)
+        centripetal = (self.mass_kg + self.X_udot) * u * r
+        tv = min(max(centripetal, -self.T_v_max), self.T_v_max) if self.T_v_max > 0.0 else 0.0
+        return self.steady_sway_speed(tv - centripetal), r, tv
+
+    def min_turning_radius_m(self, speed_m_s: float | None = None) -> float:
+        """Radius of the steady turn at full yaw moment, surge held at ``speed_m_s`` (default cruise).
+
+        See :meth:`steady_turn` for the derivation.
+        """
+        return self.steady_turn(speed_m_s).radius_m
+
+    def limits(self) -> VehicleLimits:
+        return VehicleLimits(
+            radius_m=self.radius_m,
+            cruise_speed_m_s=self.cruise_speed_m_s,
+            max_speed_m_s=self.max_speed_m_s,
+            min_turning_radius_m=self.min_turning_radius_m(self.cruise_speed_m_s),
+            max_pitch_rad=self.max_pitch_rad,
+            max_accel_m_s2=self.max_accel_m_s2,
+            max_thrust_n=self.max_thrust_n,
+        )
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    def with_overrides(self, **overrides) -> "AUV4DOF":
+        """A copy with some fields replaced; unknown keys raise :class:`~ftastar.errors.InputError`."""
+        valid = {f.name for f in fields(self)}
+        for key in overrides:
+            if key not in valid:
+                raise InputError(
+                    f"vehicle.{key}",
+                    f"unknown vehicle parameter; valid keys: {', '.join(sorted(valid))}",
+                )
+        return replace(self, **overrides)
+
+
+# ---------------------------------------------------------------------------
+# PX-210 (Xu et al. 2024): 70 kg, 0-4 kn.  Derivation in docs/vehicle.md.
+# ---------------------------------------------------------------------------
+#: Reference vehicle: REMUS 100 as modelled in Fossen's Python Vehicle Simulator
+#: (``remus100.py``: L = 1.6 m, D = 0.19 m, 31.9 kg).
+REF_LENGTH_M = 1.6
+REF_DIAMETER_M = 0.19
+REF_MASS_KG = 31.9
+PX210_MASS_KG = 70.0
+#: Axial drag coefficient on frontal area (REMUS, Prestero 2001 / Sgarioto 2006 coefficient set).
+CD_AXIAL = 0.2
+#: 2-D cross-flow drag coefficient of a circular section (Hoerner 1965; Fossen's ``Hoerner(B, 2T)`` at B/2T = 0.5).
+CD_CROSSFLOW = 1.2
+#: Low-speed linear-damping time constants (Fossen ``remus100.py``): surge, sway, heave, yaw.
+T_SURGE_S, T_SWAY_S, T_HEAVE_S, T_YAW_S = 20.0, 20.0, 20.0, 5.0
+#: Tail rudder of Fossen's REMUS model: area 0.10 x 0.05 m^2 (scaled by lambda^2), C_L,delta = 0.5, +-30 deg, at x = -L/2.
+RUDDER_AREA_REF_M2 = 0.10 * 0.05
+RUDDER_CL_DELTA = 0.5
+RUDDER_MAX_RAD = math.radians(30.0)
+PX210_MAX_SPEED_M_S = 4.0 * KNOT_M_S
+PX210_CRUISE_SPEED_M_S = 3.0 * KNOT_M_S
+#: Reverse thrust of a fixed-pitch propeller, fraction of forward (assumption, docs/vehicle.md).
+REVERSE_THRUST_FRACTION = 0.5
+#: Heave (and, fully actuated, sway) authority: two thrusters rated like the main one (assumption).
+AUX_THRUST_FACTOR = 2.0
+
+
+def _lamb_k_factors(a: float, b: float) -> tuple[float, float, float]:
+    """Lamb's k-factors (k1, k2, k') of a prolate spheroid, semi-axes a > b (Fossen 2021, sec. 8.4.2)."""
+    e = math.sqrt(1.0 - (b / a) ** 2)
+    lg = math.log((1.0 + e) / (1.0 - e))
+    alpha0 = 2.0 * (1.0 - e * e) / e**3 * (0.5 * lg - e)
+    beta0 = 1.0 / e**2 - (1.0 - e * e) / (2.0 * e**3) * lg
+    k1 = alpha0 / (2.0 - alpha0)
+    k2 = beta0 / (2.0 - beta0)
+    kp = e**4 * (beta0 - alpha0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta0 - alpha0)))
+    return k1, k2, kp
+
+
+def px210(actuation: str = "under", added_mass: bool = False, **overrides) -> AUV4DOF:
+    """The PX-210 of Xu et al. (2024): 70 kg, 0-4 kn; other coefficients from a scaled REMUS 100.
+
+    Parameters
+    ----------
+    actuation : {"under", "full"}
+        ``"under"``: torpedo, no sway thrust (``T_v_max = 0``).  ``"full"``: two
+        lateral thrusters, ``T_v_max = 2 T_u_max``.
+    added_mass : bool
+        ``False`` (default) keeps the paper's M (eq. 5, no added mass).  ``True``
+        adds Lamb's prolate-spheroid added mass (Fossen 2021, sec. 8.4.2) to M
+        and to the surge/sway Coriolis terms (the Munk moment is left out, as
+        in Fossen's ``remus100.py``).
+    **overrides
+        Any :class:`AUV4DOF` field.
+    """
+    if actuation not in ("under", "full"):
+        raise InputError("vehicle.actuation", f"must be 'under' or 'full', got {actuation!r}")
+    if not isinstance(added_mass, bool):
+        raise InputError("vehicle.added_mass", f"must be true or false, got {added_mass!r}")
+    rho = RHO_SEAWATER
+    m = PX210_MASS_KG
+    lam = (m / REF_MASS_KG) ** (1.0 / 3.0)  # geometric scale, mass ~ L^3
+    L = REF_LENGTH_M * lam
+    D = REF_DIAMETER_M * lam
+    a, b = L / 2.0, D / 2.0
+    Iz = m * (a * a + b * b) / 5.0  # prolate spheroid of mass m (Fossen remus100.py)
+    # damping (positive entries of D(nu), eq. 7)
+    X_uu = 0.5 * rho * CD_AXIAL * math.pi * b * b
+    Y_vv = 0.5 * rho * CD_CROSSFLOW * D * L  # strip theory, uniform circular section
+    N_rr = 0.5 * rho * CD_CROSSFLOW * D * L**4 / 32.0  # int |x|^3 dx over [-L/2, L/2]
+    X_u = m / T_SURGE_S
+    Y_v = m / T_SWAY_S
+    Z_w = m / T_HEAVE_S
+    N_r = Iz / T_YAW_S
+    # thrust: T_u_max makes the steady straight-line speed exactly 4 kn
+    U = PX210_MAX_SPEED_M_S
+    T_u_max = X_u * U + X_uu * U * U
+    Uc = PX210_CRUISE_SPEED_M_S
+    T_r_max = (L / 2.0) * 0.5 * rho * Uc**2 * (RUDDER_AREA_REF_M2 * lam**2) * RUDDER_CL_DELTA * RUDDER_MAX_RAD
+    kw = dict(
+        name="px210" if actuation == "under" else "px210_full",
+        mass_kg=m,
+        Iz_kg_m2=Iz,
+        X_u=X_u,
+        X_uu=X_uu,
+        Y_v=Y_v,
+        Y_vv=Y_vv,
+        Z_w=Z_w,
+        Z_ww=Y_vv,  # axisymmetric hull
+        N_r=N_r,
+        N_rr=N_rr,
+        T_u_max=T_u_max,
+        T_u_reverse_max=REVERSE_THRUST_FRACTION * T_u_max,
+        T_v_max=AUX_THRUST_FACTOR * T_u_max if actuation == "full" else 0.0,
+        T_w_max=AUX_THRUST_FACTOR * T_u_max,
+        T_r_max=T_r_max,
+        radius_m=L / 2.0,  # bounding sphere of the hull about the CG (heading-independent)
+        length_m=L,
+        diameter_m=D,
+        cruise_speed_m_s=Uc,
+    )
+    if added_mass:
+        k1, k2, kp = _lamb_k_factors(a, b)
+        kw.update(X_udot=k1 * m, Y_vdot=k2 * m, Z_wdot=k2 * m, N_rdot=kp * Iz)
+    vehicle = AUV4DOF(**kw)
+    return vehicle.with_overrides(**overrides) if overrides else vehicle
+
+
+def _px210_full(**overrides) -> AUV4DOF:
+    return px210(actuation="full", **overrides)
+
+
+#: Registry of vehicle factories by name (scenario ``vehicle: {model: ...}``).
+VEHICLES: dict[str, Callable[..., AUV4DOF]] = {"px210": px210, "px210_full": _px210_full}
+
+_FACTORY_OPTIONS = ("actuation", "added_mass")
+
+
+def make_vehicle(name: str = "px210", **overrides) -> AUV4DOF:
+    """Build a registered vehicle, with field overrides (e.g. from a scenario's ``vehicle:`` section).
+
+    ``overrides`` keys are :class:`AUV4DOF` field names, plus the factory
+    options ``actuation`` ("under"/"full") and ``added_mass`` (bool) of
+    :func:`px210`.  Unknown names, unknown keys and invalid values raise
+    :class:`~ftastar.errors.InputError` (a ``ValueError``) naming the field.
+    """
+    if not isinstance(name, str) or name not in VEHICLES:
+        raise InputError(
+            "vehicle.model", f"unknown vehicle {name!r}; known vehicles: {', '.join(sorted(VEHICLES))}"
+        )
+    valid = {f.name for f in fields(AUV4DOF)}
+    options = {k: overrides.pop(k) for k in list(overrides) if k in _FACTORY_OPTIONS}
+    for key in overrides:
+        if key not in valid:
+            raise InputError(
+                f"vehicle.{key}",
+                f"unknown vehicle parameter; valid keys: {', '.join(sorted(valid | set(_FACTORY_OPTIONS)))}",
+            )
+    if options and name == "px210_full" and "actuation" in options:
+        raise InputError("vehicle.actuation", "px210_full is always fully actuated; use model px210")
+    base = VEHICLES[name](**options)
+    return base.with_overrides(**overrides) if overrides else base
+
+
+def vehicle_from_config(section: dict | None) -> AUV4DOF:
+    """Vehicle from a scenario ``vehicle:`` mapping: ``{model: px210, <field>: value, ...}``.
+
+    ``model`` (alias ``name``) selects the registry entry (default ``px210``);
+    every other key is passed to :func:`make_vehicle`.
+    """
+    if section is None:
+        return make_vehicle()
+    if not isinstance(section, dict):
+        raise InputError("vehicle", f"must be a mapping, got {type(section).__name__}")
+    cfg = dict(section)
+    if "model" in cfg and "name" in cfg:
+        raise InputError("vehicle.model", "give either 'model' or 'name', not both")
+    model = cfg.pop("model", cfg.pop("name", "px210"))
+    return make_vehicle(model, **cfg)
