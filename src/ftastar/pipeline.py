@@ -34,19 +34,25 @@ def vehicle_from_spec(spec):
     extra = {k: v for k, v in (spec.model_extra or {}).items()}
     try:
         return make_vehicle(spec.model, **extra)
+    except InputError as err:
+        raise InputError(err.field if err.field.startswith("vehicle") else f"vehicle.{err.field}", err.problem) from None
     except ValueError as err:
         raise InputError("vehicle", str(err)) from None
 
 
-def limits_of(vehicle) -> Limits:
+def limits_of(vehicle, spec=None) -> Limits:
+    """Planner limits from the vehicle's derived ones, with the scenario's planning margins."""
     lim = vehicle.limits()
+    turn_margin = spec.turn_radius_margin if spec is not None else 1.0
+    pitch_margin = spec.pitch_margin if spec is not None else 1.0
     return Limits(
         radius_m=float(lim.radius_m),
-        turning_radius_m=float(lim.min_turning_radius_m),
-        max_pitch_rad=float(lim.max_pitch_rad),
+        turning_radius_m=float(lim.min_turning_radius_m) * turn_margin,
+        max_pitch_rad=float(lim.max_pitch_rad) * pitch_margin,
         cruise_speed_m_s=float(lim.cruise_speed_m_s),
         max_accel_m_s2=float(lim.max_accel_m_s2),
         max_thrust_n=float(lim.max_thrust_n),
+        cruise_thrust_n=float(vehicle.X_u * lim.cruise_speed_m_s + vehicle.X_uu * lim.cruise_speed_m_s**2),
     )
 
 
@@ -55,7 +61,7 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0) -> Setup:
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     t0 = time.perf_counter()
     vehicle = vehicle_from_spec(sc.vehicle)
-    limits = limits_of(vehicle)
+    limits = limits_of(vehicle, sc.vehicle)
     base_dir = str(Path(sc.source_path).parent) if sc.source_path else None
     world = build_world(sc.world, limits.radius_m, sc.vehicle.safety_margin_m,
                         sc.vehicle.conservative_inflation, base_dir=base_dir)
@@ -99,6 +105,25 @@ def reference_field(setup: Setup) -> np.ndarray:
     return safety_field_for(setup.problem, SafetyFieldParams())[0]
 
 
+def jsonable(obj):
+    """Recursively convert numpy scalars/arrays and non-finite floats (-> None) for JSON."""
+    import math
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [jsonable(v) for v in obj]
+    if isinstance(obj, np.ndarray):
+        return jsonable(obj.tolist())
+    if isinstance(obj, (np.floating, float)):
+        return float(obj) if math.isfinite(obj) else None
+    if isinstance(obj, (np.integer,)):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
 def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: bool = True) -> dict:
     """The JSON object ``ftastar plan --json`` prints."""
     out = {
@@ -126,4 +151,4 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
         out["samples"] = np.round(result.samples, 4).tolist()
     if setup.world.terrain is not None and result.found:
         out.update(setup.world.terrain.path_report(result.samples))
-    return out
+    return jsonable(out)

@@ -1,5 +1,82 @@
-"""Commands added by later features (compare, track, sweep, ...) register here."""
+"""Commands beyond plan/voxelbench: track (and later compare, sweep, ...)."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+
+def cmd_track(args) -> int:
+    from ..pipeline import prepare, result_json, run
+    from ..vehicle import simulate_tracking
+    from .main import EXIT_NO_PATH, EXIT_OK, EXIT_TRACK, _params, _print_summary
+
+    t0 = time.perf_counter()
+    setup = prepare(args.scenario, seed=args.seed)
+    planners = args.planner or [setup.scenario.planner.name]
+    runs = {}
+    for name in planners:
+        result, metrics = run(setup, name, _params(args.param) if len(planners) == 1 else None)
+        plan = result_json(setup, result, metrics, with_samples=False)
+        if not result.found:
+            runs[name] = (result, None, {"planner": name, "reached_goal": False, "reason": "no path", "plan": plan})
+            continue
+        tr = simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
+                               goal_tolerance_m=args.goal_tolerance)
+        obj = tr.to_dict()
+        obj["planner"] = name
+        obj["plan"] = plan
+        runs[name] = (result, tr, obj)
+    main_name = planners[0]
+    result, tr, obj = runs[main_name]
+    obj["process_time_s"] = time.perf_counter() - t0
+    if len(planners) > 1:
+        obj["compared"] = {n: o for n, (_, _, o) in runs.items() if n != main_name}
+    if args.json:
+        print(json.dumps(obj, allow_nan=False))
+    else:
+        for n, (_, t, o) in runs.items():
+            _print_summary({**o["plan"], "process_time_s": obj["process_time_s"]})
+            if t is None:
+                continue
+            print(f"  flown: {'reached goal' if o['reached_goal'] else 'FAILED (' + str(o['reason']) + ')'}"
+                  f"   time {o['time_to_goal_s'] or float('nan'):.1f} s   max cross-track {o['max_cross_track_error_m']:.2f} m"
+                  f"   rms {o['rms_cross_track_error_m']:.2f} m   min clearance flown "
+                  f"{o['min_clearance_flown_m'] if o['min_clearance_flown_m'] is not None else float('nan'):.2f} m"
+                  f"   energy {o['energy_j']:.0f} J")
+    if args.out:
+        out = Path(args.out)
+        out.mkdir(parents=True, exist_ok=True)
+        (out / "track.json").write_text(json.dumps(obj, indent=1, allow_nan=False))
+        from ..viz.tracking import plot_tracking
+
+        plot_tracking(setup, {n: (r, t) for n, (r, t, _) in runs.items() if t is not None}, out)
+    if args.html:
+        from ..viz.html_report import write_report
+
+        write_report(args.html, setup, {n: (r, o["plan"]) for n, (r, _, o) in runs.items()},
+                     flown={n: t for n, (_, t, _) in runs.items() if t is not None})
+    if not result.found:
+        return EXIT_NO_PATH
+    return EXIT_OK if obj["reached_goal"] else EXIT_TRACK
 
 
 def add_commands(sub) -> None:
-    return None
+    s = sub.add_parser("track", help="plan, then fly the path on the vehicle model (LOS guidance + PID)")
+    s.add_argument("scenario", nargs="?", default="paper-6")
+    s.add_argument("--planner", action="append", help="planner (repeat to compare several; the first decides the exit code)")
+    s.add_argument("--param", action="append", metavar="KEY=VALUE", help="planner parameter (single planner only)")
+    s.add_argument("--seed", type=int, default=0)
+    s.add_argument("--goal-tolerance", type=float, default=2.0, help="metres (default 2)")
+    s.add_argument("--json", action="store_true")
+    s.add_argument("--out", help="directory for track.json and plots")
+    s.add_argument("--html", help="write a self-contained interactive HTML report")
+    s.set_defaults(func=cmd_track)
+    try:
+        from ..experiments.compare import add_command as add_compare
+    except ImportError:  # pragma: no cover
+        return
+    add_compare(sub)

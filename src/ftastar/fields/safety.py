@@ -60,7 +60,7 @@ class SafetyFieldParams:
 
     sigma_m: float = 5.0
     k_v: float = 0.4
-    k_a: float = 1.0
+    k_a: float = 0.5
     k_tau: float = 0.005
     env_force_n: float = 0.0
     amplitude: float = 1.0

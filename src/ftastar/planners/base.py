@@ -30,6 +30,7 @@ class Limits:
     cruise_speed_m_s: float = 1.5
     max_accel_m_s2: float = 0.2
     max_thrust_n: float = 50.0
+    cruise_thrust_n: float = 10.0  # propulsion force at the planned steady motion (eq. 19's |tau|)
 
 
 @dataclass

@@ -45,13 +45,15 @@ def safety_field_for(problem: PlanningProblem, params: SafetyFieldParams) -> tup
 
     params = replace(params, amplitude=1.0)  # planners scale the unit field themselves
     lim = problem.limits
-    key = (params, lim.cruise_speed_m_s, lim.max_accel_m_s2, lim.max_thrust_n)
+    key = (params, lim.cruise_speed_m_s, lim.max_accel_m_s2, lim.cruise_thrust_n)
     cache = problem.world.__dict__.setdefault("_field_cache", {})
     if key in cache:
         f, st = cache[key]
         return f, st, 0.0
     cache.clear()  # one field per world at a time: it is 4 bytes a voxel
-    f, st = build_safety_field(problem.world, params, lim.cruise_speed_m_s, lim.max_accel_m_s2, lim.max_thrust_n)
+    # eq. 19 with the planned motion: cruise speed, the vehicle's acceleration capability
+    # and the propulsion force that holds cruise speed against drag
+    f, st = build_safety_field(problem.world, params, lim.cruise_speed_m_s, lim.max_accel_m_s2, lim.cruise_thrust_n)
     cache[key] = (f, st)
     problem.world._safety_field = f
     return f, st, st["build_s"]

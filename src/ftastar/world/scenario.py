@@ -94,9 +94,18 @@ ObstacleSpec = Annotated[Union[SphereSpec, BoxSpec, CylinderSpec, EllipsoidSpec]
 
 
 class TerrainSpec(_Strict):
-    """Seabed terrain (see :mod:`ftastar.world.terrain`)."""
+    """Seabed terrain (see :mod:`ftastar.world.terrain` and docs/terrain.md).
 
-    source: str  # 'topobathy' (matplotlib sample), or a file path (.nc, .tif, .npz, .npy)
+    ``source`` is ``topobathy`` (matplotlib's bundled sample) or a file (.nc,
+    .tif/.tiff, .npz, .npy; relative to the scenario file).  ``region`` is
+    ``[lon_min, lon_max, lat_min, lat_max]`` degrees.  The vehicle keeps at least
+    ``min_altitude_m`` above the seabed (plus its radius and safety margin), stays
+    between ``min_depth_m`` and ``max_depth_m``; ``cell_size_m`` is the sample
+    spacing of coordinate-less arrays; ``land_value`` is a fill value meaning land
+    (``topobathy`` uses -1).
+    """
+
+    source: str = Field(min_length=1)
     region: tuple[float, float, float, float] | None = None  # lon_min, lon_max, lat_min, lat_max (deg)
     variable: str | None = None
     min_altitude_m: float = Field(default=5.0, ge=0)
@@ -104,6 +113,25 @@ class TerrainSpec(_Strict):
     min_depth_m: float | None = Field(default=None, ge=0)
     cell_size_m: float | None = Field(default=None, gt=0)
     land_value: float | None = None
+    _c = field_validator("region", "min_altitude_m", "max_depth_m", "min_depth_m", "cell_size_m", "land_value")(_finite)
+
+    @field_validator("region")
+    @classmethod
+    def _region(cls, v):
+        if v is None:
+            return v
+        lon0, lon1, lat0, lat1 = v
+        if not (-90.0 <= lat0 < lat1 <= 90.0):
+            raise ValueError(f"must be [lon_min, lon_max, lat_min, lat_max] with -90 <= lat_min < lat_max <= 90 (got {list(v)})")
+        if not (-180.0 <= lon0 < lon1 <= 360.0) or lon1 - lon0 > 360.0:
+            raise ValueError(f"must be [lon_min, lon_max, lat_min, lat_max] with -180 <= lon_min < lon_max <= 360 (got {list(v)})")
+        return v
+
+    @model_validator(mode="after")
+    def _depths(self):
+        if self.max_depth_m is not None and self.min_depth_m is not None and self.max_depth_m <= self.min_depth_m:
+            raise ValueError(f"max_depth_m ({self.max_depth_m}) must exceed min_depth_m ({self.min_depth_m})")
+        return self
 
 
 class WorldSpec(_Strict):
@@ -150,6 +178,9 @@ class VehicleSpec(BaseModel):
     model: str = "px210"
     safety_margin_m: float = Field(default=1.0, ge=0)
     conservative_inflation: bool = True
+    # planning margins on the derived limits, so the autopilot keeps authority in reserve
+    turn_radius_margin: float = Field(default=1.25, ge=1.0)
+    pitch_margin: float = Field(default=0.8, gt=0, le=1.0)
 
 
 class PlannerSpec(BaseModel):

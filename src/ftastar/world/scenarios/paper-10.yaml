@@ -18,5 +18,7 @@ start: [20, 20, 20]
 # Table 3 gives the destination (480, 480, 480), outside its own 400 m map; we use the
 # mirror image of the start about the map centre (docs/decisions.md, D1).
 goal: [380, 380, 380]
-vehicle: {model: px210}
+# The paper's diagonal climbs 35 deg on average; the px210 default (3 kn, 56 N heave) climbs 15 deg.
+# These conditions assume 2 kn cruise and 230 N vertical thrust (docs/decisions.md, D7).
+vehicle: {model: px210, cruise_speed_m_s: 1.0289, T_w_max: 230.0, pitch_margin: 0.95}
 planner: {name: astar}
