@@ -15,7 +15,8 @@ $(STAMP): pyproject.toml
 install: $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/ftastar plan paper-6 --planner astar --out out/demo
+	$(BIN)/ftastar plan paper-6 --planner improved-ft-astar --out out/demo
+	$(BIN)/ftastar track paper-6 --planner improved-ft-astar --planner astar --out out/demo
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q

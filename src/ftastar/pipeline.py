@@ -150,5 +150,11 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
     if with_samples:
         out["samples"] = np.round(result.samples, 4).tolist()
     if setup.world.terrain is not None and result.found:
-        out.update(setup.world.terrain.path_report(result.samples))
+        # the full 0.5 m sampling of a 100 km transit is ~200,000 points; the report keeps <= 2,000
+        S = result.samples
+        step = max(1, int(np.ceil(len(S) / 2000)))
+        rep = setup.world.terrain.path_report(S)  # altitude and depth over every sample
+        if "samples_latlon" in rep:
+            rep["samples_latlon"] = setup.world.terrain.path_report(np.vstack([S[::step], S[-1:]]))["samples_latlon"]
+        out.update(rep)
     return jsonable(out)

@@ -226,20 +226,22 @@ def build_world(
     if vmap is not None:
         raw_in |= vmap.blocked.astype(np.uint8)
     if terrain is not None:
-        terrain.rasterize(grid, raw_in, 0.0)
+        terrain.rasterize(grid, raw_in, 0.0, raw=True)
     rasterize(grid, obstacles, raw_in, 0.0)
     timings["rasterize_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
     infl = inflation_radius(vehicle_radius_m, safety_margin_m, grid, conservative)
-    if infl > 0:
+    if infl > 0 or terrain is not None:
         blocked = raw.copy()
         b_in = VoxelGrid.interior(blocked)
-        rasterize(grid, obstacles, b_in, infl)
+        if infl > 0:
+            rasterize(grid, obstacles, b_in, infl)
         if terrain is not None:
-            # terrain rasterization is conservative over each voxel's footprint by itself
-            terrain.rasterize(grid, b_in, float(vehicle_radius_m) + float(safety_margin_m))
-        if vmap is not None and vmap.blocked.any():
+            # the terrain's rasterization is conservative over each voxel footprint by itself, and adds
+            # the minimum altitude and depth bounds even for a point vehicle
+            terrain.rasterize(grid, b_in, float(vehicle_radius_m) + float(safety_margin_m), raw=False)
+        if infl > 0 and vmap is not None and vmap.blocked.any():
             from scipy.ndimage import distance_transform_edt
 
             d = distance_transform_edt(~vmap.blocked, sampling=grid.resolution)
