@@ -39,7 +39,9 @@ def safety_field_for(problem: PlanningProblem, params: SafetyFieldParams) -> tup
 
     The field is built with amplitude 1; every amplitude is a scale factor of it
     (sum and max are both linear in A), so one field serves all planners and the
-    metrics.  Returns (field, stats, seconds spent now: 0 when cached).
+    metrics.  Returns (field, stats, build seconds).  The build time is returned
+    even when the field comes from the cache, so every planner's total time
+    honestly includes the field it needs.
     """
     from dataclasses import replace
 
@@ -49,7 +51,7 @@ def safety_field_for(problem: PlanningProblem, params: SafetyFieldParams) -> tup
     cache = problem.world.__dict__.setdefault("_field_cache", {})
     if key in cache:
         f, st = cache[key]
-        return f, st, 0.0
+        return f, st, st["build_s"]
     cache.clear()  # one field per world at a time: it is 4 bytes a voxel
     # eq. 19 with the planned motion: cruise speed, the vehicle's acceleration capability
     # and the propulsion force that holds cruise speed against drag
@@ -108,8 +110,9 @@ class FTAStarPlanner:
         self.max_expansions = max_expansions
 
     def search(self, problem: PlanningProblem, name: str | None = None) -> PlanResult:
-        t0 = time.perf_counter()
+        t_call = time.perf_counter()
         field, fstats, f_s = safety_field_for(problem, self.field_params)
+        t0 = t_call - (f_s - (time.perf_counter() - t_call))  # charge the field's build time (cached or not)
         d_max = float(np.linalg.norm(problem.goal_m - problem.start_m))
         A = self.amplitude
         w = self.weights
@@ -159,8 +162,9 @@ class FTAStarRiskPlanner:
         self.max_expansions = max_expansions
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
-        t0 = time.perf_counter()
+        t_call = time.perf_counter()
         field, fstats, f_s = safety_field_for(problem, self.field_params)
+        t0 = t_call - (f_s - (time.perf_counter() - t_call))
         cost = CostModel(mode=COST_RISK, node_cost=field, params=np.array([self.lam]), heuristic=HEUR_OCTILE,
                          heuristic_weight=self.heuristic_weight)
         stats = {"field_build_s": f_s, "sigma_eff_m": fstats["sigma_eff_m"], "lam": self.lam,

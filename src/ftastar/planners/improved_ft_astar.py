@@ -57,8 +57,8 @@ class ImprovedFTAStarPlanner:
         self.max_refinements = int(max_refinements)
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
-        t0 = time.perf_counter()
         base = self.searcher.plan(problem)
+        t0 = time.perf_counter() - base.total_time_s
         field = base.stats.pop("_field")
         stats = dict(base.stats)
         if not base.found:
