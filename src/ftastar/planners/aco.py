@@ -45,9 +45,10 @@ in dead ends die.  The answer is the shortest ant path (voxel centres).
    Gambardella 1997): with probability ``q0`` an ant takes the best-weighted
    move, otherwise it samples as above.
 3. Dead-end backtracking: an ant without a legal unvisited neighbour steps back
-   along its path (the dead voxel stays tabu) instead of dying, as in grid ACO
-   path planners (e.g. the "ant fallback" strategies surveyed in Dorigo & Stuetzle
-   2004, ch. 2).
+   along its path (the dead voxel stays tabu) instead of dying -- one of the
+   usual remedies for deadlocked ants in grid ACO path planning (the other,
+   discarding them, is what the classic colony does); backtracking steps count
+   against ``max_steps``.
 4. Path shortening of each iteration's best path by line-of-sight pruning
    (string pulling as in post-smoothed A*, Botea et al. 2004; any-angle
    paths, Daniel et al. 2010): from each kept vertex jump to the farthest later
@@ -410,13 +411,26 @@ class _ColonyPlanner:
         status = np.empty(self.n_ants, np.int64)
 
         if self.enhanced:
-            tau_max = 1.0 / (self.rho * L0)
+            tau_max = self.q / (self.rho * L0)
             tau_min = self._tau_min(tau_max, cheb)
             tau_abs = tau_max
         else:
             tau_abs = self.q / L0
             tau_min, tau_max = 0.0, np.inf
         q0 = self.q0 if self.enhanced else 0.0
+
+        # compile (or load) every kernel outside the time budget: zero-ant calls
+        _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal, ph_keys, ph_vals, tau_abs,
+                   self.alpha, self.beta, HEURISTICS[self.heuristic], q0, self.enhanced and self.backtrack,
+                   max_steps, lunit, np.zeros(0, np.uint64), paths[:0], plen[:0], status[:0], tk, ts, gen)
+        _path_lengths(paths[:0], plen[:0], py, pz, res)
+        _register(ph_keys, ph_vals, paths[:0], plen[:0], tau_abs)
+        _evaporate(ph_keys[:0], ph_vals[:0], 1.0, 0.0, np.inf)
+        _deposit(ph_keys, ph_vals, paths[0, :0], 0, 0.0, np.inf)
+        _deposit_successful(ph_keys, ph_vals, paths[:0], plen[:0], status[:0], np.zeros(0), self.q)
+        _ht_rehash(np.full(16, -1, np.int64), np.zeros(16), 16)
+        two = np.vstack([problem.start_m, problem.start_m])
+        _los_prune(two, flat, nx, ny, nz, g.origin, g.resolution)
 
         seed = resolve_seed(problem, self.seed)
         rng = np.random.default_rng(seed)
@@ -440,7 +454,7 @@ class _ColonyPlanner:
             rstate = rng.integers(0, 2**63, size=self.n_ants, dtype=np.int64).astype(np.uint64)
             gen = _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal,
                              ph_keys, ph_vals, tau_abs, self.alpha, self.beta, HEURISTICS[self.heuristic], q0,
-                             self.enhanced, max_steps, lunit, rstate, paths, plen, status, tk, ts, gen)
+                             self.enhanced and self.backtrack, max_steps, lunit, rstate, paths, plen, status, tk, ts, gen)
             L = _path_lengths(paths, plen, py, pz, res)
             ok = status == ST_GOAL
             n_ok = int(ok.sum())
@@ -470,7 +484,7 @@ class _ColonyPlanner:
             # pheromone update
             if self.enhanced:
                 if best_path is not None:
-                    tau_max = 1.0 / (self.rho * best_len)
+                    tau_max = self.q / (self.rho * best_len)
                     tau_min = self._tau_min(tau_max, len(best_path) - 1)
                 _evaporate(ph_keys, ph_vals, 1.0 - self.rho, tau_min, tau_max)
                 tau_abs = min(max(tau_abs * (1.0 - self.rho), tau_min), tau_max)
@@ -558,7 +572,7 @@ class ACOPlanner(_ColonyPlanner):
     name = "aco"
     enhanced = False
 
-    def __init__(self, n_ants: int = 20, max_iterations: int | None = 40, max_time_s: float | None = 60.0,
+    def __init__(self, n_ants: int = 30, max_iterations: int | None = 100, max_time_s: float | None = 60.0,
                  alpha: float = 1.0, beta: float = 2.0, rho: float = 0.5, q: float = 1.0,
                  max_steps: int | None = None, heuristic: str = "scaled", seed: int | None = None):
         self._validate(n_ants, max_iterations, max_time_s, alpha, beta, rho, q, max_steps, heuristic, seed)
@@ -585,7 +599,7 @@ class EACOPlanner(_ColonyPlanner):
     name = "eaco"
     enhanced = True
 
-    def __init__(self, n_ants: int = 20, max_iterations: int | None = 40, max_time_s: float | None = 60.0,
+    def __init__(self, n_ants: int = 30, max_iterations: int | None = 100, max_time_s: float | None = 60.0,
                  alpha: float = 1.0, beta: float = 2.0, rho: float = 0.1, q: float = 1.0,
                  max_steps: int | None = None, heuristic: str = "scaled", seed: int | None = None,
                  q0: float = 0.3, p_best: float = 0.05, global_best_period: int = 5,
@@ -602,7 +616,7 @@ class EACOPlanner(_ColonyPlanner):
         self.prune = prune
 
     def _tau_min(self, tau_max: float, n_decisions: int) -> float:
-        """Stuetzle & Hoos (2000) eq. 11 with avg = 13 choices (half of the 26 moves)."""
+        """tau_min of Stuetzle & Hoos (2000) with avg = 13 choices (half of the 26 moves)."""
         n = max(int(n_decisions), 1)
         p = self.p_best ** (1.0 / n)
         avg = 13.0

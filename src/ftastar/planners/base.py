@@ -134,9 +134,14 @@ def make_planner(name: str, **params) -> Planner:
     from . import _load_all  # noqa: F401
 
     if name.startswith("ompl:"):
-        from .ompl_bridge import OMPLPlanner
-
-        return OMPLPlanner(name[5:], **params)
+        try:
+            from .ompl_bridge import OMPLPlanner
+        except ImportError:
+            raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
+        try:
+            return OMPLPlanner(name[5:], **params)
+        except (TypeError, ValueError) as err:
+            raise InputError(f"planner ({name})", str(err)) from None
     if name not in _REGISTRY:
         raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>")
     cls = _REGISTRY[name]

@@ -1,0 +1,267 @@
+"""Any OMPL geometric planner on our world, with our collision model (optional extra).
+
+``OMPLPlanner("RRTstar", max_time_s=5)`` (or ``make_planner("ompl:RRTstar")``)
+plans in ``RealVectorStateSpace(3)`` bounded by the world box, with
+
+* a state validity checker that looks the state's voxel up in the *inflated*
+  occupancy (the compiled ``points_free`` rule: outside the grid = invalid), and
+* a :class:`ompl.base.MotionValidator` subclass whose ``checkMotion`` runs our
+  exact supercover traversal (``search.kernel.segment_free``),
+
+so OMPL planners and our RRT/RRT* see exactly the same obstacles.  The
+objective is path length (``PathLengthOptimizationObjective``).
+
+Notes on the OMPL 2.0 (nanobind) Python bindings, as explored for this module:
+
+* ``SpaceInformation.setStateValidityChecker`` accepts a plain Python callable
+  ``f(state) -> bool``; states index like sequences (``state[0]``).
+* A Python subclass of ``ob.MotionValidator`` overriding the two-argument
+  ``checkMotion(s1, s2)`` works (nanobind trampoline) and is installed with
+  ``si.setMotionValidator(mv)``.  Only the two-argument overload is
+  implemented in Python (the three-argument one reporting the last valid state
+  is not); every planner exposed by the 2.0.1 bindings, the KPIECE family
+  included, returned collision-free paths in our checks.
+* ``Planner.params()`` cannot be converted to Python; planner parameters are
+  set through the ``set<Name>`` methods instead (``goal_bias=0.1`` ->
+  ``setGoalBias(0.1)``).
+* ``ompl.util.RNG.setSeed`` seeds OMPL's global generator; OMPL only honours it
+  before the first random number is drawn in the process, so an explicit
+  ``seed`` is reproducible only in a fresh process and only with a termination
+  that does not depend on time -- OMPL planners here always run on a time budget,
+  so results vary from run to run.
+* At interpreter exit nanobind may print "leaked instances" warnings for the
+  Python-subclassed validator; they are harmless.
+"""
+
+from __future__ import annotations
+
+import re
+import time
+
+import numpy as np
+from numba import njit
+
+from ..search.kernel import _voxel_blocked
+from ..search.kernel import segment_free as _segment_free
+from .base import PlanningProblem, PlanResult
+from .rrt import check_number, endpoints_problem
+
+try:  # pragma: no cover - exercised only when the extra is installed
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    HAVE_OMPL = True
+except ImportError:  # pragma: no cover
+    ob = og = ou = None
+    HAVE_OMPL = False
+
+
+
+def available_planners() -> list[str]:
+    """Names of the OMPL geometric planners usable through this bridge."""
+    if not HAVE_OMPL:
+        return []
+    out = []
+    for n in dir(og):
+        c = getattr(og, n)
+        if isinstance(c, type) and issubclass(c, ob.Planner):
+            out.append(n)
+    return sorted(out)
+
+
+@njit(cache=True)
+def _point_free(blocked, nx, ny, nz, origin, res, x, y, z):
+    i = int(np.floor((x - origin[0]) / res[0]))
+    j = int(np.floor((y - origin[1]) / res[1]))
+    k = int(np.floor((z - origin[2]) / res[2]))
+    return not _voxel_blocked(blocked, nx, ny, nz, i, j, k)
+
+
+@njit(cache=True)
+def _motion_free(blocked, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz):
+    p = np.empty(3)
+    q = np.empty(3)
+    p[0] = ax
+    p[1] = ay
+    p[2] = az
+    q[0] = bx
+    q[1] = by
+    q[2] = bz
+    return _segment_free(blocked, nx, ny, nz, origin, res, p, q)
+
+
+_SEED_STATE = {"seeded": False}
+
+
+def _seed_once(seed) -> bool:
+    """Seed OMPL's global RNG if no random number was drawn yet in this process.
+
+    OMPL ignores (and complains about) ``RNG.setSeed`` once sampling has started,
+    so only the first OMPL plan of a process is seeded.  Returns whether it was.
+    """
+    if seed is None or _SEED_STATE["seeded"]:
+        return False
+    _SEED_STATE["seeded"] = True
+    ou.RNG.setSeed(int(seed) + 1)  # OMPL reserves seed 0 for "unset"
+    return True
+
+
+def _snake(name: str) -> str:
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
+
+
+def _camel(name: str) -> str:
+    return "".join(part[:1].upper() + part[1:] for part in name.split("_"))
+
+
+if HAVE_OMPL:
+
+    class _GridMotionValidator(ob.MotionValidator):
+        """checkMotion through our exact voxel traversal."""
+
+        def __init__(self, si, check):
+            super().__init__(si)
+            self._check = check
+            self.calls = 0
+
+        def checkMotion(self, s1, s2):  # noqa: N802 (OMPL API)
+            self.calls += 1
+            return self._check(s1[0], s1[1], s1[2], s2[0], s2[1], s2[2])
+
+
+class OMPLPlanner:
+    """An OMPL geometric planner by name, on our grid collision model.
+
+    Parameters
+    ----------
+    planner_name : str
+        e.g. ``RRTstar``, ``InformedRRTstar``, ``BITstar``, ``RRTConnect``, ``PRMstar``.
+    max_time_s : float
+        Wall-clock budget handed to ``Planner.solve``.
+    range_m : float, optional
+        Steering range (``setRange``) for planners that have one; None = OMPL's
+        default (0.2 x the world box diagonal).
+    seed : int, optional
+        Seeds OMPL's global RNG (see module notes); default ``problem.seed``.
+    simplify : bool
+        Run OMPL's ``PathSimplifier.simplifyMax`` on the solution.
+    **planner_params
+        ``snake_case`` names of the planner's ``set<Name>`` methods, e.g.
+        ``goal_bias=0.05``, ``rewire_factor=1.1``, ``informed_sampling=True``.
+    """
+
+    def __init__(self, planner_name: str, max_time_s: float = 5.0, range_m: float | None = None,
+                 seed: int | None = None, simplify: bool = False, **planner_params):
+        if not HAVE_OMPL:
+            raise ValueError("the OMPL bridge needs the optional 'ompl' package (pip install ftastar[ompl]); it is not importable")
+        valid = available_planners()
+        if planner_name not in valid:
+            raise ValueError(f"planner_name {planner_name!r} is not an OMPL geometric planner; "
+                             f"valid: {', '.join(valid)}")
+        self.planner_name = planner_name
+        self.name = f"ompl:{planner_name}"
+        self._cls = getattr(og, planner_name)
+        self.max_time_s = check_number("max_time_s", max_time_s, lo=0, lo_open=True, what="seconds")
+        self.range_m = check_number("range_m", range_m, lo=0, lo_open=True, allow_none=True, what="metres")
+        if self.range_m is not None and not hasattr(self._cls, "setRange"):
+            raise ValueError(f"range_m: OMPL planner {planner_name} has no steering range (setRange); leave range_m=None")
+        self.seed = check_number("seed", seed, lo=0, integer=True, allow_none=True, what="non-negative integer")
+        if not isinstance(simplify, bool):
+            raise ValueError(f"simplify must be True or False; got {simplify!r}")
+        self.simplify = simplify
+        setters = sorted(_snake(m[3:]) for m in dir(self._cls) if m.startswith("set") and m not in
+                         ("setName", "setProblemDefinition", "setup", "setRange", "setProjectionEvaluator"))
+        self._setters = {}
+        for k, v in planner_params.items():
+            meth = "set" + _camel(k)
+            if _snake(meth[3:]) not in setters:
+                raise ValueError(f"unknown parameter {k!r} for OMPL planner {planner_name}; allowed: "
+                                 f"{', '.join(setters) or 'none'} (plus max_time_s, range_m, seed, simplify)")
+            self._setters[meth] = v
+
+    def plan(self, problem: PlanningProblem) -> PlanResult:
+        t0 = time.perf_counter()
+        bad = endpoints_problem(problem, self.name, t0)
+        if bad is not None:
+            return bad
+        w = problem.world
+        g = w.grid
+        nx, ny, nz = g.shape
+        flat = w.blocked.reshape(-1)
+        origin = np.ascontiguousarray(g.origin, dtype=np.float64)
+        res = np.ascontiguousarray(g.resolution, dtype=np.float64)
+        seed = problem.seed if self.seed is None else self.seed
+        ou.setLogLevel(ou.LOG_WARN)
+        seed_applied = _seed_once(seed)
+
+        space = ob.RealVectorStateSpace(3)
+        bounds = ob.RealVectorBounds(3)
+        lo, hi = g.origin, g.upper_m
+        for a in range(3):
+            bounds.setLow(a, float(lo[a]))
+            # the upper face belongs to no voxel; keep samples strictly inside
+            bounds.setHigh(a, float(np.nextafter(hi[a], lo[a])))
+        space.setBounds(bounds)
+        si = ob.SpaceInformation(space)
+
+        def state_ok(s):
+            return _point_free(flat, nx, ny, nz, origin, res, s[0], s[1], s[2])
+
+        def motion_ok(ax, ay, az, bx, by, bz):
+            return _motion_free(flat, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz)
+
+        # compile (or load) the checkers before OMPL's clock starts
+        motion_ok(*problem.start_m, *problem.start_m)
+        state_ok(problem.start_m)
+        si.setStateValidityChecker(state_ok)
+        mv = _GridMotionValidator(si, motion_ok)
+        si.setMotionValidator(mv)
+        si.setup()
+        start = space.allocState()
+        goal = space.allocState()
+        for a in range(3):
+            start[a] = float(problem.start_m[a])
+            goal[a] = float(problem.goal_m[a])
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(start, goal)
+        obj = ob.PathLengthOptimizationObjective(si)
+        pdef.setOptimizationObjective(obj)
+        planner = self._cls(si)
+        if self.range_m is not None:
+            planner.setRange(float(self.range_m))
+        for meth, v in self._setters.items():
+            try:
+                getattr(planner, meth)(v)
+            except TypeError as err:
+                raise ValueError(f"{_snake(meth[3:])}: bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        t_search = time.perf_counter()
+        status = planner.solve(float(self.max_time_s))
+        search_time = time.perf_counter() - t_search
+        st = str(status.asString() if hasattr(status, "asString") else status)
+        pd = ob.PlannerData(si)
+        planner.getPlannerData(pd)
+        n_vertices = int(pd.numVertices())
+        stats = {"ompl_status": st, "motion_checks": int(mv.calls), "seed": seed, "seed_applied": seed_applied,
+                 "range_m": float(planner.getRange()) if hasattr(planner, "getRange") else None}
+        if hasattr(planner, "numIterations"):
+            stats["iterations"] = int(planner.numIterations())
+        if not pdef.hasExactSolution():
+            kind = "limit" if st in ("Timeout", "Approximate solution") else "failed"
+            del pd, planner, pdef, mv, si, space
+            return PlanResult(self.name, kind, expanded_nodes=n_vertices, search_time_s=search_time,
+                              total_time_s=time.perf_counter() - t0, stats=stats,
+                              message=f"OMPL {self.planner_name}: no exact solution within {self.max_time_s:g} s ({st})")
+        path = pdef.getSolutionPath()
+        stats["ompl_length_m"] = float(path.length())
+        if self.simplify:
+            ps = og.PathSimplifier(si)
+            ps.simplifyMax(path)
+        wp = np.array([[path.getState(i)[a] for a in range(3)] for i in range(path.getStateCount())], dtype=np.float64)
+        wp[0] = problem.start_m
+        wp[-1] = problem.goal_m
+        del pd, planner, pdef, mv, si, space
+        return PlanResult(self.name, "found", wp, expanded_nodes=n_vertices, search_time_s=search_time,
+                          total_time_s=time.perf_counter() - t0, stats=stats)
