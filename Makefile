@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install bench clean
+.PHONY: demo test install bench clean browser
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -17,9 +17,16 @@ install: $(STAMP)
 demo: $(STAMP)
 	$(BIN)/ftastar plan paper-6 --planner improved-ft-astar --out out/demo
 	$(BIN)/ftastar track paper-6 --planner improved-ft-astar --planner astar --out out/demo
+	$(BIN)/ftastar compare paper-6 --seeds 2 --out out/demo/compare
 
-test: $(STAMP)
+test: $(STAMP) browser
 	$(BIN)/python -m pytest -q
+
+# Debian's chromium for the HTML-report browser tests (they skip, saying why, where it cannot be had)
+browser:
+	@command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || \
+	  { (apt-get update -qq && DEBIAN_FRONTEND=noninteractive apt-get install -y -qq chromium) >/dev/null 2>&1 \
+	    || echo "note: could not install chromium; browser tests will be skipped"; }
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/bench_astar.py

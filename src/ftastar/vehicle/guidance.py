@@ -171,6 +171,25 @@ def cross_track_error(px, py, ax, ay, pi_p):
     return -(px - ax) * math.sin(pi_p) + (py - ay) * math.cos(pi_p)
 
 
+@njit(cache=True, inline="always")
+def segment_distance2(path, j, px, py, pz):
+    """Squared 3-D distance from (px, py, pz) to segment ``j`` of ``path``, and the segment parameter."""
+    ax = path[j, 0]
+    ay = path[j, 1]
+    az = path[j, 2]
+    dx = path[j + 1, 0] - ax
+    dy = path[j + 1, 1] - ay
+    dz = path[j + 1, 2] - az
+    l2 = dx * dx + dy * dy + dz * dz
+    t = 0.0
+    if l2 > 0.0:
+        t = min(max(((px - ax) * dx + (py - ay) * dy + (pz - az) * dz) / l2, 0.0), 1.0)
+    qx = ax + t * dx - px
+    qy = ay + t * dy - py
+    qz = az + t * dz - pz
+    return qx * qx + qy * qy + qz * qz, t
+
+
 @njit(cache=True)
 def project_on_path(path, s_cum, k0, px, py, pz, window_m):
     """Nearest point of segments ``k0 ..`` within ``window_m`` of arc length ahead of vertex ``k0``.
@@ -189,24 +208,7 @@ def project_on_path(path, s_cum, k0, px, py, pz, window_m):
     while j < nseg:
         if j > k0 and s_cum[j] - s0 > window_m:
             break
-        ax = path[j, 0]
-        ay = path[j, 1]
-        az = path[j, 2]
-        dx = path[j + 1, 0] - ax
-        dy = path[j + 1, 1] - ay
-        dz = path[j + 1, 2] - az
-        l2 = dx * dx + dy * dy + dz * dz
-        t = 0.0
-        if l2 > 0.0:
-            t = ((px - ax) * dx + (py - ay) * dy + (pz - az) * dz) / l2
-            if t < 0.0:
-                t = 0.0
-            elif t > 1.0:
-                t = 1.0
-        qx = ax + t * dx - px
-        qy = ay + t * dy - py
-        qz = az + t * dz - pz
-        d2 = qx * qx + qy * qy + qz * qz
+        d2, t = segment_distance2(path, j, px, py, pz)
         if d2 <= best:
             best = d2
             bk = j

@@ -23,6 +23,7 @@ from ..errors import InputError
 from .guidance import (
     G_BETA_COMP, G_LOOKAHEAD, G_R_LIM, G_RATE_TF, G_SLOWDOWN, G_U_D, G_U_MIN, G_W_LIM, G_WINDOW,
     ControllerGains, cross_track_error, heading_control, heave_control, los_course, project_on_path,
+    segment_distance2,
     speed_control, sway_control, wrap_to_pi,
 )
 from .model import P_TR_MAX, AUV4DOF, rk4_step, saturate_tau
@@ -81,24 +82,7 @@ def _polyline_distance_kernel(points, path, out):
         pz = points[i, 2]
         best = 1e300
         for j in range(nseg):
-            ax = path[j, 0]
-            ay = path[j, 1]
-            az = path[j, 2]
-            dx = path[j + 1, 0] - ax
-            dy = path[j + 1, 1] - ay
-            dz = path[j + 1, 2] - az
-            l2 = dx * dx + dy * dy + dz * dz
-            t = 0.0
-            if l2 > 0.0:
-                t = ((px - ax) * dx + (py - ay) * dy + (pz - az) * dz) / l2
-                if t < 0.0:
-                    t = 0.0
-                elif t > 1.0:
-                    t = 1.0
-            qx = ax + t * dx - px
-            qy = ay + t * dy - py
-            qz = az + t * dz - pz
-            d2 = qx * qx + qy * qy + qz * qz
+            d2, _ = segment_distance2(path, j, px, py, pz)
             if d2 < best:
                 best = d2
         out[i] = math.sqrt(best)
