@@ -58,6 +58,42 @@ def waypoint_headings(W: np.ndarray) -> np.ndarray:
     return h
 
 
+def relax_climbs(world, W: np.ndarray, pitch_max_rad: float, slack: float = 0.95) -> np.ndarray:
+    """Move interior waypoints vertically so that no straight piece climbs steeper than the limit.
+
+    A grid path climbs in 45-degree steps wherever it likes; a pitch-limited
+    vehicle would need helical turns there.  If the whole path can be flown within
+    ``slack * pitch_max`` on straight pieces, this finds the heights closest to the
+    original inside the feasible band (forward/backward propagation of
+    ``|dz_i| <= tan(pitch) * L_i`` from both ends, L_i the horizontal piece
+    length) and keeps them if the re-heighted polyline is still collision-free.
+    Otherwise the waypoints are returned unchanged (the Dubins pieces then climb
+    with helices).
+    """
+    W = np.asarray(W, dtype=np.float64)
+    if len(W) < 3:
+        return W
+    L = np.hypot(*np.diff(W[:, :2], axis=0).T)
+    g = math.tan(slack * pitch_max_rad)
+    reach = np.concatenate([[0.0], np.cumsum(L)])  # horizontal arc length to each waypoint
+    z0, z1, total = W[0, 2], W[-1, 2], reach[-1]
+    if abs(z1 - z0) > g * total:
+        return W  # the overall climb is too steep for straight pieces
+    lo = np.maximum(z0 - g * reach, z1 - g * (total - reach))
+    hi = np.minimum(z0 + g * reach, z1 + g * (total - reach))
+    z = np.clip(W[:, 2], lo, hi)
+    # inside the band, one forward and one backward pass enforce every piece's slope
+    for i in range(1, len(z)):
+        z[i] = min(max(z[i], z[i - 1] - g * L[i - 1]), z[i - 1] + g * L[i - 1])
+    for i in range(len(z) - 2, -1, -1):
+        z[i] = min(max(z[i], z[i + 1] - g * L[i]), z[i + 1] + g * L[i])
+    if np.any(np.abs(np.diff(z)) > g * L * (1 + 1e-9) + 1e-9) or np.allclose(z, W[:, 2]):
+        return W
+    out = W.copy()
+    out[:, 2] = z
+    return out if world.polyline_free(out) else W
+
+
 def dubins_smooth(world, waypoints_m, raw_m, raw_index, rho_m: float, pitch_max_rad: float,
                   step_m: float = 0.5, max_refinements: int = 400, model: str = "vana_owen",
                   max_radius_factor: float = 4.0) -> SmoothResult:
@@ -77,7 +113,7 @@ def dubins_smooth(world, waypoints_m, raw_m, raw_index, rho_m: float, pitch_max_
         Bound of a climbing piece's horizontal radius, in units of ``rho``
         (keeps climbs as compact helices rather than huge circles).
     """
-    W = [np.asarray(p, float) for p in waypoints_m]
+    W = [np.asarray(p, float) for p in relax_climbs(world, waypoints_m, pitch_max_rad)]
     idx = [int(i) for i in raw_index]
     raw = np.asarray(raw_m, float)
     cache: dict = {}

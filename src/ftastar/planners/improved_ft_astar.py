@@ -20,7 +20,11 @@ class ImprovedFTAStarPlanner:
     Parameters
     ----------
     search : {"paper", "risk"}
-        Which FT-A* cost model finds the grid path.
+        Which FT-A* cost model finds the grid path.  If the paper-mode path cannot
+        be smoothed (its greedy search can hug walls and wiggle vertically), the
+        planner retries once with the risk-weighted search (``fallback``).
+    fallback : bool
+        Allow that retry (default True); ``stats["search_used"]`` says which ran.
     prune_tol : float
         Tolerance of the potential-profile test of eq. 27 (unit-amplitude field).
     turning_radius_m, pitch_limit_deg : float, optional
@@ -37,7 +41,7 @@ class ImprovedFTAStarPlanner:
 
     def __init__(self, search: str = "paper", prune_tol: float = 0.02, turning_radius_m: float | None = None,
                  pitch_limit_deg: float | None = None, sample_step_m: float = 0.5, dubins_model: str = "vana_owen",
-                 max_refinements: int = 400, **search_params):
+                 max_refinements: int = 400, fallback: bool = True, **search_params):
         if search not in ("paper", "risk"):
             raise ValueError(f"search must be 'paper' or 'risk' (got {search!r})")
         if prune_tol < 0:
@@ -48,6 +52,8 @@ class ImprovedFTAStarPlanner:
             raise ValueError(f"pitch_limit_deg must be in (0, 90) (got {pitch_limit_deg})")
         if not 0 < sample_step_m <= 0.5:
             raise ValueError(f"sample_step_m must be in (0, 0.5] (got {sample_step_m})")
+        self.search_mode = search
+        self.fallback = bool(fallback) and search == "paper" and not search_params
         self.searcher = (FTAStarPlanner if search == "paper" else FTAStarRiskPlanner)(**search_params)
         self.prune_tol = float(prune_tol)
         self.turning_radius_m = turning_radius_m
@@ -57,10 +63,24 @@ class ImprovedFTAStarPlanner:
         self.max_refinements = int(max_refinements)
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
-        base = self.searcher.plan(problem)
+        res = self._plan_with(self.searcher, problem, self.search_mode)
+        if res.status == "failed" and self.fallback:
+            first = res
+            res = self._plan_with(FTAStarRiskPlanner(), problem, "risk")
+            res.total_time_s += first.total_time_s
+            res.search_time_s += first.search_time_s
+            res.expanded_nodes += first.expanded_nodes
+            res.stats["paper_search_failure"] = first.message
+            if res.status == "failed":
+                res.message = f"{first.message}; risk-weighted fallback: {res.message}"
+        return res
+
+    def _plan_with(self, searcher, problem: PlanningProblem, mode: str) -> PlanResult:
+        base = searcher.plan(problem)
         t0 = time.perf_counter() - base.total_time_s
         field = base.stats.pop("_field")
         stats = dict(base.stats)
+        stats["search_used"] = mode
         if not base.found:
             return PlanResult(self.name, base.status, expanded_nodes=base.expanded_nodes,
                               search_time_s=base.search_time_s, total_time_s=time.perf_counter() - t0,
