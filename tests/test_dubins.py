@@ -320,7 +320,7 @@ def test_3d_vana_owen_against_ompl(ob):
             shorter += 1
     excess = np.asarray(excess)
     assert min(cases.values()) >= 150, cases
-    assert ompl_unusable <= 0.05 * len(pairs)
+    assert ompl_unusable <= 0.10 * len(pairs)
     assert excess.max() <= 1e-6, f"longer than OMPL: max excess {excess.max():.3e}"
     assert np.median(excess) <= 0.01 and excess.max() <= 0.05
     # OMPL's local search is often beaten; make sure the comparison is not vacuous

@@ -36,6 +36,9 @@ __all__ = [
     "dubins_shortest",
     "dubins_length",
     "wrap_angle",
+    "advance_array",
+    "words_normalised_array",
+    "word_domain_boundaries",
 ]
 
 TWO_PI = 2.0 * math.pi
