@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import json
 import re
-import resource
 import subprocess
 import sys
 import time
@@ -48,14 +47,23 @@ def first_query_latency():
     return time.perf_counter() - t0, float(r.stdout.strip())
 
 
+_RSS_WRAPPER = (
+    "import json, resource, runpy, sys\n"
+    "sys.argv = ['ftastar'] + sys.argv[1:]\n"
+    "try:\n"
+    "    runpy.run_module('ftastar.cli.main', run_name='__main__')\n"
+    "except SystemExit:\n"
+    "    pass\n"
+    "print(json.dumps({'maxrss_kib': resource.getrusage(resource.RUSAGE_SELF).ru_maxrss}), file=sys.stderr)\n"
+)
+
+
 def plan_rss(scenario, planner):
-    """Peak RSS (MiB) and JSON of a whole `ftastar plan` process."""
-    before = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    r = subprocess.run(["/usr/bin/env", PY, "-m", "ftastar.cli.main", "plan", scenario, "--planner", planner, "--json"],
+    """Peak RSS (MiB) of one whole `ftastar plan` process (its own getrusage), and its JSON."""
+    r = subprocess.run([PY, "-c", _RSS_WRAPPER, "plan", scenario, "--planner", planner, "--json"],
                        capture_output=True, text=True)
-    rss = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
-    o = json.loads(r.stdout)
-    return max(rss, before) / 1024, o
+    rss = json.loads(r.stderr.strip().splitlines()[-1])["maxrss_kib"] / 1024
+    return rss, json.loads(r.stdout)
 
 
 def peers_100(seed=0):

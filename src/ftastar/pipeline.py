@@ -93,12 +93,25 @@ def run(setup: Setup, planner_name: str | None = None, params: dict | None = Non
     planner = planner_for(setup, planner_name, params)
     result = planner.plan(setup.problem)
     result.stats.pop("_field", None)
-    metrics = path_metrics(setup.world, result, reference_field(setup))
+    metrics = path_metrics(setup.world, result, safety_fn=reference_safety(setup))
     return result, metrics
 
 
+def reference_safety(setup: Setup):
+    """The default-parameter, unit-amplitude safety field as an exact point function.
+
+    Every planner's risk integral uses it (so the numbers compare), without a grid-sized field.
+    """
+    from .fields import SafetyFieldParams
+    from .fields.safety import safety_at_points
+
+    lim = setup.limits
+    return lambda P: safety_at_points(setup.world, SafetyFieldParams(), lim.cruise_speed_m_s, lim.max_accel_m_s2,
+                                      lim.cruise_thrust_n, P)
+
+
 def reference_field(setup: Setup) -> np.ndarray:
-    """The default-parameter, unit-amplitude safety field every planner's risk integral uses."""
+    """The default-parameter, unit-amplitude safety field on the grid (padded float32; for viewers)."""
     from .fields import SafetyFieldParams
     from .planners.ft_astar import safety_field_for
 

@@ -151,3 +151,28 @@ def build_safety_field(world, params: SafetyFieldParams, speed_m_s: float, accel
              "nonzero_voxels": int(np.count_nonzero(inner)), "build_s": time.perf_counter() - t0,
              "bytes": int(field.nbytes)}
     return field, stats
+
+
+def safety_at_points(world, params: SafetyFieldParams, speed_m_s: float, accel_m_s2: float, thrust_n: float,
+                     points_m) -> np.ndarray:
+    """The same field evaluated exactly at arbitrary points (no grid), for metrics.
+
+    Uses the primitives' and terrain's signed distances and, for voxel maps, the
+    distance to the nearest blocked voxel box; cheap for a path's samples and it
+    allocates nothing of the grid's size.
+    """
+    P = np.atleast_2d(np.asarray(points_m, dtype=np.float64))
+    sigma = dynamic_sigma(params, speed_m_s, accel_m_s2, thrust_n)
+    A = params.amplitude
+    out = np.zeros(len(P))
+    sources = list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
+    dists = [ob.signed_distance(P[:, 0], P[:, 1], P[:, 2]) for ob in sources]
+    if world.voxel_map is not None and world.voxel_map.blocked.any():
+        dists.append(world._voxel_clearance(P))
+    for d in dists:
+        if params.form == "centre":
+            raise ValueError("safety_at_points supports the surface form only")
+        e = gaussian(d, sigma, A)
+        e[e < params.cutoff * A] = 0.0
+        out = out + e if params.combine == "sum" else np.maximum(out, e)
+    return out

@@ -36,7 +36,17 @@ def risk_integral(field_padded, grid, samples_m) -> float:
     return float((sample_field(field_padded, grid, mid) * ds).sum())
 
 
-def path_metrics(world, result, field_padded: np.ndarray | None = None) -> dict:
+def risk_integral_exact(safety_fn, samples_m) -> float:
+    """``sum E(mid) * ds`` with E evaluated exactly at segment midpoints by ``safety_fn(points)``."""
+    P = np.asarray(samples_m, dtype=np.float64)
+    if len(P) < 2:
+        return 0.0
+    mid = 0.5 * (P[1:] + P[:-1])
+    ds = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    return float((safety_fn(mid) * ds).sum())
+
+
+def path_metrics(world, result, field_padded: np.ndarray | None = None, safety_fn=None) -> dict:
     """Metrics of a :class:`~ftastar.planners.base.PlanResult` in ``world``.
 
     Returns a dict (JSON-serialisable; unbounded values are None):
@@ -44,7 +54,8 @@ def path_metrics(world, result, field_padded: np.ndarray | None = None) -> dict:
     ``min_clearance_m`` and ``mean_clearance_m`` (distance of the path samples
     to the un-inflated obstacle surfaces), ``max_curvature`` (1/m; None for a
     polyline with corners, whose curvature is unbounded), ``max_pitch_deg``,
-    ``risk_integral`` (when a safety field is given).
+    ``risk_integral`` (when a safety field or an exact ``safety_fn(points)`` is given; the
+    latter is preferred: no grid-sized field is needed).
     """
     if not result.found:
         return {"length_m": None, "n_waypoints": 0, "turning_points": 0, "min_clearance_m": None,
@@ -69,5 +80,10 @@ def path_metrics(world, result, field_padded: np.ndarray | None = None) -> dict:
         "max_curvature": _f(kmax),
         "max_pitch_deg": _f(np.degrees(pitch.max())) if len(pitch) else 0.0,
     }
-    out["risk_integral"] = _f(risk_integral(field_padded, world.grid, S)) if field_padded is not None else None
+    if safety_fn is not None:
+        out["risk_integral"] = _f(risk_integral_exact(safety_fn, S))
+    elif field_padded is not None:
+        out["risk_integral"] = _f(risk_integral(field_padded, world.grid, S))
+    else:
+        out["risk_integral"] = None
     return out
