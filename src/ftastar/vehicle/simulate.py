@@ -88,14 +88,51 @@ def _polyline_distance_kernel(points, path, out):
         out[i] = math.sqrt(best)
 
 
+@njit(cache=True)
+def _candidate_distance_kernel(points, path, cand, out):
+    nseg = path.shape[0] - 1
+    for i in range(points.shape[0]):
+        best = 1e300
+        for c in range(cand.shape[1]):
+            v = cand[i, c]
+            for j in (v - 1, v):
+                if 0 <= j < nseg:
+                    d2, _ = segment_distance2(path, j, points[i, 0], points[i, 1], points[i, 2])
+                    if d2 < best:
+                        best = d2
+        out[i] = math.sqrt(best)
+
+
+#: Above this many (points x segments) pairs the distance uses a KD-tree of the path's vertices.
+_BRUTE_FORCE_PAIRS = 20_000_000
+
+
 def polyline_distance(points, path_xyz) -> np.ndarray:
-    """3-D distance of each point ``(K, 3)`` to the nearest point of the polyline ``(N, 3)``."""
+    """3-D distance of each point ``(K, 3)`` to the nearest point of the polyline ``(N, 3)``.
+
+    Exact by brute force for small problems.  For long runs (a 100 km transit has
+    10^5 path samples and 10^6 time steps) the path is resampled every <= 0.5 m
+    (same polyline) and only the segments next to each point's 8 nearest
+    vertices (scipy cKDTree) are measured: exact unless the path folds back so
+    that 8 other vertices are nearer, and then off by at most 0.25 m.
+    """
     pts = np.ascontiguousarray(np.asarray(points, dtype=np.float64).reshape(-1, 3))
     path = np.ascontiguousarray(np.asarray(path_xyz, dtype=np.float64).reshape(-1, 3))
     out = np.empty(len(pts), dtype=np.float64)
     if len(path) == 1:
         return np.linalg.norm(pts - path[0], axis=1)
-    _polyline_distance_kernel(pts, path, out)
+    if len(pts) * (len(path) - 1) <= _BRUTE_FORCE_PAIRS:
+        _polyline_distance_kernel(pts, path, out)
+        return out
+    from scipy.spatial import cKDTree
+
+    from ..path.polyline import resample_polyline
+
+    dense = np.ascontiguousarray(resample_polyline(path, 0.5))
+    k = min(8, len(dense))
+    _, cand = cKDTree(dense).query(pts, k=k)
+    cand = np.ascontiguousarray(np.asarray(cand, dtype=np.int64).reshape(len(pts), k))
+    _candidate_distance_kernel(pts, dense, cand, out)
     return out
 
 
