@@ -1,0 +1,48 @@
+"""``ftastar compare``: every path collision-free (checked independently), reproducible tables."""
+
+import numpy as np
+import yaml
+
+from ftastar.experiments.compare import run_compare, write_figures, write_tables
+
+
+def scenario(tmp_path, name, n_obstacles):
+    rng = np.random.default_rng(n_obstacles)
+    obs = [{"type": "sphere", "center": rng.uniform(20, 60, 3).round(1).tolist(), "radius": 6.0}
+           for _ in range(n_obstacles)]
+    d = {"name": name, "world": {"size": [80, 80, 80], "resolution": 1.0, "obstacles": obs},
+         "start": [5, 5, 5], "goal": [75, 75, 75], "vehicle": {"model": "px210"}}
+    p = tmp_path / f"{name}.yaml"
+    p.write_text(yaml.safe_dump(d))
+    return str(p)
+
+
+PARAMS = {"rrt-star": {"max_iterations": 3000}, "rrt": {"max_iterations": 3000},
+          "aco": {"max_iterations": 10, "n_ants": 10}, "eaco": {"max_iterations": 10, "n_ants": 10}}
+PLANNERS = ["astar", "ft-astar-risk", "rrt", "rrt-star", "aco", "eaco"]
+
+
+def test_compare_paths_are_collision_free_and_tables_reproducible(tmp_path):
+    scen = [scenario(tmp_path, "c3", 3), scenario(tmp_path, "c5", 5)]
+    cells = run_compare(scen, PLANNERS, seeds=2, progress=False, params=PARAMS)
+    assert len(cells) == len(scen) * len(PLANNERS)
+    from ftastar.experiments.compare import cell_setups
+
+    for c in cells:
+        setup = cell_setups[c.scenario]
+        assert c.runs and all(r["found"] for r in c.runs), (c.scenario, c.planner)
+        # independent check: dense samples of the final path keep radius + margin from the raw obstacles
+        S = c.best.samples
+        t = np.linspace(0, 1, 5)[:, None, None]
+        dense = (S[:-1][None] + t * (S[1:] - S[:-1])[None]).reshape(-1, 3)
+        clearance = setup.world.clearance(dense)
+        assert clearance.min() >= setup.limits.radius_m + 1.0 - 1e-6, (c.scenario, c.planner, clearance.min())
+    md, csv = write_tables(cells, tmp_path / "a", seeds=2)
+    figs = write_figures(cells, tmp_path / "a")
+    assert md.is_file() and csv.is_file() and all(f.stat().st_size > 20_000 for f in figs)
+    # the same seeds give the same table (timings aside)
+    again = run_compare(scen, PLANNERS, seeds=2, progress=False, params=PARAMS)
+    for a, b in zip(cells, again):
+        for ra, rb in zip(a.runs, b.runs):
+            for k in ("length_m", "expanded_nodes", "min_clearance_m", "n_waypoints", "risk_integral"):
+                assert ra[k] == rb[k], (a.planner, k)
