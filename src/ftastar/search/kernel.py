@@ -87,24 +87,34 @@ def move_tables(padded_shape, resolution, connectivity: int = 26):
     )
 
 
+def octile_constants(resolution) -> np.ndarray:
+    """Step lengths the octile heuristic needs: [l_xyz, l_yz, l_xz, l_xy, dx, dy, dz] (metres)."""
+    r = np.asarray(resolution, dtype=np.float64)
+    return np.array([np.sqrt((r**2).sum()), np.hypot(r[1], r[2]), np.hypot(r[0], r[2]), np.hypot(r[0], r[1]),
+                     r[0], r[1], r[2]])
+
+
 @njit(cache=True, inline="always")
-def _octile(ax, ay, az, res):
-    """Exact obstacle-free 26-connected distance for voxel deltas (ax, ay, az) >= 0."""
-    # sort the three (count, resolution) pairs by count
+def _octile(ax, ay, az, oc):
+    """Exact obstacle-free 26-connected distance for voxel deltas (ax, ay, az) >= 0.
+
+    ``oc`` = :func:`octile_constants`: three-axis steps for the smallest count,
+    two-axis steps over the two largest-count axes, one-axis steps for the rest.
+    """
+    # c0 <= c1 <= c2 with their axes i0, i1, i2
     c0, c1, c2 = ax, ay, az
-    r0, r1, r2 = res[0], res[1], res[2]
+    i0, i1, i2 = 0, 1, 2
     if c0 > c1:
         c0, c1 = c1, c0
-        r0, r1 = r1, r0
+        i0, i1 = i1, i0
     if c1 > c2:
         c1, c2 = c2, c1
-        r1, r2 = r2, r1
+        i1, i2 = i2, i1
     if c0 > c1:
         c0, c1 = c1, c0
-        r0, r1 = r1, r0
-    l3 = np.sqrt(r0 * r0 + r1 * r1 + r2 * r2)
-    l2 = np.sqrt(r1 * r1 + r2 * r2)
-    return c0 * l3 + (c1 - c0) * l2 + (c2 - c1) * r2
+        i0, i1 = i1, i0
+    # the two-axis step spans the axes other than i0: oc[1 + i0]
+    return c0 * oc[0] + (c1 - c0) * oc[1 + i0] + (c2 - c1) * oc[4 + i2]
 
 
 @njit(cache=True, inline="always")
@@ -118,7 +128,7 @@ def _ramp(w, near, far, lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _heuristic(x, y, z, gx, gy, gz, res, heur_mode, cost_mode, params, e_v):
+def _heuristic(x, y, z, gx, gy, gz, res, oc, heur_mode, cost_mode, params, e_v):
     ax = abs(x - gx)
     ay = abs(y - gy)
     az = abs(z - gz)
@@ -132,7 +142,7 @@ def _heuristic(x, y, z, gx, gy, gz, res, heur_mode, cost_mode, params, e_v):
         beta = _ramp(w, params[P_B_NEAR], params[P_B_FAR], params[P_B_LO], params[P_B_HI])
         return alpha * 0.5 * (e_v + params[P_EGOAL]) + beta * d
     if heur_mode == HEUR_OCTILE:
-        return _octile(ax, ay, az, res)
+        return _octile(ax, ay, az, oc)
     if heur_mode == HEUR_EUCLIDEAN:
         dx = ax * res[0]
         dy = ay * res[1]
@@ -141,9 +151,10 @@ def _heuristic(x, y, z, gx, gy, gz, res, heur_mode, cost_mode, params, e_v):
     return 0.0
 
 
-@njit(cache=True, inline="always")
-def _less(fa, ta, fb, tb):
-    return fa < fb or (fa == fb and ta < tb)
+#: Ties in f go to the larger g (deeper node), folded into the key: key = f - TIE * g.
+#: At f ~ 1e3 m float64 resolves 1e-13, so the tie-break is exact while it shifts
+#: the order of entries whose f differ by less than TIE * g ~ 1e-9 m only.
+TIE = 1e-12
 
 
 @njit(cache=True)
@@ -166,6 +177,7 @@ def astar_kernel(
     boxmask,
     nbr27,
     res,  # float64[3]
+    oc,  # octile_constants(res)
     cost_mode,
     node_cost,  # float32[:] flat padded field (size 1 if unused)
     params,  # float64[:]
@@ -175,78 +187,69 @@ def astar_kernel(
     stamp,
     parent,  # reusable buffers (float64, uint32, uint8)
     gen,  # query generation (>= 1)
-    heap_f,
-    heap_t,
-    heap_n,  # reusable heap storage
+    heap_k,
+    heap_n,  # reusable heap storage: key (f - TIE*g), node
     max_expansions,
 ):
-    """Run one A* query.  Returns (status, goal_cost, expanded, heap_f, heap_t, heap_n).
+    """Run one A* query.  Returns (status, goal_cost, expanded, heap_k, heap_n).
 
     status: 1 found, 0 open list exhausted (no path), -1 expansion limit reached.
+    A node is expanded once (closed nodes are never reopened); duplicates left in
+    the lazy heap by a cheaper re-push are skipped when popped, as their node is
+    closed by then (the cheaper entry has the smaller key, h being a function of
+    the node alone).
     """
     open_s = np.uint32(2 * gen)
     closed_s = np.uint32(2 * gen + 1)
     n_moves = offsets.shape[0]
     use_field = cost_mode != COST_DISTANCE
+    pyz = py * pz
     gz_ = goal % pz
     gy_ = (goal // pz) % py
-    gx_ = goal // (py * pz)
+    gx_ = goal // pyz
 
     g[start] = 0.0
     stamp[start] = open_s
     parent[start] = 255
-    sx = start // (py * pz)
-    sy = (start // pz) % py
-    sz = start % pz
     e0 = node_cost[start] if use_field else 0.0
-    h0 = heur_weight * _heuristic(sx, sy, sz, gx_, gy_, gz_, res, heur_mode, cost_mode, params, e0)
-    size = 0
-    heap_f[0] = h0
-    heap_t[0] = 0.0
+    heap_k[0] = heur_weight * _heuristic(start // pyz, (start // pz) % py, start % pz, gx_, gy_, gz_, res, oc,
+                                         heur_mode, cost_mode, params, e0)
     heap_n[0] = start
     size = 1
     expanded = 0
     lam = params[P_LAMBDA] if cost_mode == COST_RISK else 0.0
 
     while size > 0:
-        # pop min
-        f = heap_f[0]
-        t = heap_t[0]
         u = heap_n[0]
         size -= 1
-        if size > 0:
-            lf = heap_f[size]
-            lt = heap_t[size]
+        if size > 0:  # move the last entry to the root and sift it down
+            lk = heap_k[size]
             ln = heap_n[size]
             i = 0
             while True:
                 c = 2 * i + 1
                 if c >= size:
                     break
-                if c + 1 < size and _less(heap_f[c + 1], heap_t[c + 1], heap_f[c], heap_t[c]):
+                if c + 1 < size and heap_k[c + 1] < heap_k[c]:
                     c += 1
-                if _less(heap_f[c], heap_t[c], lf, lt):
-                    heap_f[i] = heap_f[c]
-                    heap_t[i] = heap_t[c]
+                if heap_k[c] < lk:
+                    heap_k[i] = heap_k[c]
                     heap_n[i] = heap_n[c]
                     i = c
                 else:
                     break
-            heap_f[i] = lf
-            heap_t[i] = lt
+            heap_k[i] = lk
             heap_n[i] = ln
         if stamp[u] == closed_s:
             continue
-        gu = g[u]
-        if -t > gu:  # stale entry (a cheaper one was pushed later)
-            continue
         stamp[u] = closed_s
+        gu = g[u]
         expanded += 1
         if u == goal:
-            return 1, gu, expanded, heap_f, heap_t, heap_n
+            return 1, gu, expanded, heap_k, heap_n
         if expanded >= max_expansions:
-            return -1, gu, expanded, heap_f, heap_t, heap_n
-        ux = u // (py * pz)
+            return -1, gu, expanded, heap_k, heap_n
+        ux = u // pyz
         uy = (u // pz) % py
         uz = u % pz
         free = 0
@@ -273,31 +276,25 @@ def astar_kernel(
                 stamp[v] = open_s
                 parent[v] = m
                 ev = node_cost[v] if use_field else 0.0
-                hv = heur_weight * _heuristic(
-                    ux + deltas[m, 0], uy + deltas[m, 1], uz + deltas[m, 2], gx_, gy_, gz_, res, heur_mode, cost_mode, params, ev
-                )
-                fv = ng + hv
-                tv = -ng
-                if size == heap_f.shape[0]:
-                    heap_f = _grow(heap_f, 2 * size)
-                    heap_t = _grow(heap_t, 2 * size)
+                hv = heur_weight * _heuristic(ux + deltas[m, 0], uy + deltas[m, 1], uz + deltas[m, 2], gx_, gy_, gz_,
+                                              res, oc, heur_mode, cost_mode, params, ev)
+                kv = ng + hv - TIE * ng
+                if size == heap_k.shape[0]:
+                    heap_k = _grow(heap_k, 2 * size)
                     heap_n = _grow(heap_n, 2 * size)
-                # sift up
-                i = size
+                i = size  # sift up
                 size += 1
                 while i > 0:
                     p = (i - 1) >> 1
-                    if _less(fv, tv, heap_f[p], heap_t[p]):
-                        heap_f[i] = heap_f[p]
-                        heap_t[i] = heap_t[p]
+                    if kv < heap_k[p]:
+                        heap_k[i] = heap_k[p]
                         heap_n[i] = heap_n[p]
                         i = p
                     else:
                         break
-                heap_f[i] = fv
-                heap_t[i] = tv
+                heap_k[i] = kv
                 heap_n[i] = v
-    return 0, np.inf, expanded, heap_f, heap_t, heap_n
+    return 0, np.inf, expanded, heap_k, heap_n
 
 
 @njit(cache=True)

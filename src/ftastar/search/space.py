@@ -79,7 +79,8 @@ class GridSearchSpace:
         self._stamp: np.ndarray | None = None
         self._parent: np.ndarray | None = None
         self._gen = 0
-        self._heap = (np.empty(1 << 16), np.empty(1 << 16), np.empty(1 << 16, dtype=np.int64))
+        self._heap = (np.empty(1 << 16), np.empty(1 << 16, dtype=np.int64))
+        self._octile = K.octile_constants(grid.resolution)
         self._dummy = np.zeros(1, dtype=np.float32)
 
     # buffers are allocated lazily so that worlds that are never searched stay small
@@ -119,13 +120,13 @@ class GridSearchSpace:
             field = self._dummy
         limit = np.int64(max_expansions if max_expansions else np.iinfo(np.int64).max)
         t0 = time.perf_counter()
-        status, goal_cost, expanded, hf, ht, hn = K.astar_kernel(
+        status, goal_cost, expanded, hk, hn = K.astar_kernel(
             self._flat, self.grid.padded_shape[1], self.grid.padded_shape[2], s, gl,
-            self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27, self.grid.resolution,
+            self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27, self.grid.resolution, self._octile,
             int(cost.mode), field, np.asarray(cost.params, dtype=np.float64), int(cost.heuristic),
             float(cost.heuristic_weight), g, stamp, parent, self._gen, *self._heap, limit,
         )
-        self._heap = (hf, ht, hn)
+        self._heap = (hk, hn)
         if status == 1:
             flat = K.reconstruct(parent, self.offsets, s, gl, int(expanded) + 1)
             voxels = self.grid.padded_flat_to_voxel(flat)
