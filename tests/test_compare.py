@@ -26,10 +26,8 @@ def test_compare_paths_are_collision_free_and_tables_reproducible(tmp_path):
     scen = [scenario(tmp_path, "c3", 3), scenario(tmp_path, "c5", 5)]
     cells = run_compare(scen, PLANNERS, seeds=2, progress=False, params=PARAMS)
     assert len(cells) == len(scen) * len(PLANNERS)
-    from ftastar.experiments.compare import cell_setups
-
     for c in cells:
-        setup = cell_setups[c.scenario]
+        setup = c.setup
         assert c.runs and all(r["found"] for r in c.runs), (c.scenario, c.planner)
         # independent check: dense samples of the final path keep radius + margin from the raw obstacles
         S = c.best.samples

@@ -53,6 +53,7 @@ class Cell:
     planner: str
     runs: list = field(default_factory=list)  # dicts: seed, status, collision_free, metrics..., samples
     best: object = None  # PlanResult of the median-length successful run (for figures)
+    setup: object = None  # the scenario's Setup (search buffers released after its runs)
 
     def summary(self) -> dict:
         ok = [r for r in self.runs if r["found"]]
@@ -84,7 +85,7 @@ def run_compare(scenarios, planners, seeds: int = 5, progress=True, params: dict
     for sc in scenarios:
         setup = prepare(sc)
         for name in planners:
-            cell = Cell(setup.scenario.name, name)
+            cell = Cell(setup.scenario.name, name, setup=setup)
             results = []
             for seed in (range(seeds) if is_stochastic(name) else [0]):
                 bar.set_postfix_str(f"{setup.scenario.name} {name} seed {seed}")
@@ -102,12 +103,17 @@ def run_compare(scenarios, planners, seeds: int = 5, progress=True, params: dict
                 cell.best = ok[len(ok) // 2][1]
             cells.append(cell)
         setup.problem.seed = 0
-        cell_setups[setup.scenario.name] = setup
+        release_search_memory(setup)
     bar.close()
     return cells
 
 
-cell_setups: dict = {}
+def release_search_memory(setup) -> None:
+    """Drop a finished scenario's search buffers and fields (about 1 GB for 400^3); plots need neither."""
+    setup.world._space = None
+    setup.world.__dict__.pop("_spaces", None)
+    setup.world.__dict__.pop("_field_cache", None)
+    setup.world.__dict__.pop("_safety_field", None)
 
 
 def _fmt(v, key):
@@ -178,6 +184,7 @@ def write_figures(cells: list[Cell], out_dir: Path) -> list[Path]:
 
     scen = list(dict.fromkeys(c.scenario for c in cells))
     by = {(c.scenario, c.planner): c for c in cells}
+    setups = {c.scenario: c.setup for c in cells}
     files = []
 
     def figure(groups, name, title):
@@ -185,7 +192,7 @@ def write_figures(cells: list[Cell], out_dir: Path) -> list[Path]:
         for gi, group in enumerate(groups):
             for si, sc in enumerate(scen):
                 ax = fig.add_subplot(len(groups), len(scen), gi * len(scen) + si + 1, projection="3d")
-                setup = cell_setups[sc]
+                setup = setups[sc]
                 paths = {p: by[(sc, p)].best.samples for p in group if (sc, p) in by and by[(sc, p)].best is not None}
                 plot_scene(setup.world, paths, setup.problem.start_m, setup.problem.goal_m, ax=ax,
                            title=f"({chr(97 + gi * len(scen) + si)}) {sc}: " + (", ".join(group) or "world"))
@@ -227,9 +234,10 @@ def cmd_compare(args) -> int:
     if args.html:
         from ..viz.html_report import write_report
 
-        write_report(args.html, [(cell_setups[sc], {c.planner: (c.best, c.runs[0]) for c in cells
-                                                    if c.scenario == sc and c.best is not None}, None)
-                                 for sc in dict.fromkeys(c.scenario for c in cells)])
+        setups = {c.scenario: c.setup for c in cells}
+        write_report(args.html, [(setups[sc], {c.planner: (c.best, c.runs[0]) for c in cells
+                                               if c.scenario == sc and c.best is not None}, None)
+                                 for sc in setups])
         print(f"wrote {args.html}")
     bad = [c for c in cells if not c.summary()["collision_free"]]
     return 1 if bad else 0
