@@ -1,4 +1,4 @@
-"""Commands beyond plan/voxelbench: track (and later compare, sweep, ...)."""
+"""Commands beyond plan/voxelbench: track, generate, sweep, results, compare."""
 
 from __future__ import annotations
 
@@ -75,6 +75,9 @@ def add_commands(sub) -> None:
     s.add_argument("--out", help="directory for track.json and plots")
     s.add_argument("--html", help="write a self-contained interactive HTML report")
     s.set_defaults(func=cmd_track)
+    from ..experiments.sweep_cli import add_commands as add_sweep_commands
+
+    add_sweep_commands(sub)
     try:
         from ..experiments.compare import add_command as add_compare
     except ImportError:  # pragma: no cover

@@ -1,0 +1,403 @@
+"""Crash-safe SQLite store of sweep results (one row per finished run).
+
+* WAL journal, ``synchronous=FULL``: a committed transaction survives the
+  process being killed (and a power cut); readers (``ftastar results``) never
+  block the writer.
+* The sweep *client* is the only writer: workers return rows, the client commits
+  each task's rows (and its scenario) in one transaction as the task completes.
+* ``runs.run_key`` is the primary key, so a run key can never be stored twice;
+  rows are inserted with ``INSERT OR IGNORE`` (or replaced, for ``--retry-failed``
+  of error/timeout rows), so a resumed sweep is idempotent.
+
+Tables: ``meta`` (schema version), ``sweeps`` (one row per ``ftastar sweep``
+invocation: spec, arguments, start/end), ``scenarios`` (the exact scenario
+text of every world run, by content hash, with its source key -- e.g.
+``gen:v1:<params>:<seed>`` -- and difficulty fields), ``runs`` (see
+:data:`RUN_COLUMNS`).  docs/sweeps.md documents every column.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import hashlib
+import json
+import sqlite3
+from pathlib import Path
+
+SCHEMA_VERSION = 1
+METRICS = ("length_m", "n_waypoints", "turning_points", "max_turn_angle_deg", "min_clearance_m",
+           "mean_clearance_m", "max_curvature", "max_pitch_deg", "risk_integral")
+FAILED = ("error", "timeout")
+
+# (name, SQL type); order = table order
+RUN_COLUMNS: list[tuple[str, str]] = [
+    ("run_key", "TEXT PRIMARY KEY"),
+    ("sweep", "TEXT"),
+    ("scenario_hash", "TEXT"),
+    ("scenario_name", "TEXT"),
+    ("source_key", "TEXT"),
+    ("generator_version", "INTEGER"),
+    ("planner", "TEXT"),
+    ("params", "TEXT"),
+    ("seed", "INTEGER"),
+    ("status", "TEXT"),
+    ("found", "INTEGER"),
+    ("message", "TEXT"),
+    ("error", "TEXT"),
+    *[(m, "INTEGER" if m in ("n_waypoints", "turning_points") else "REAL") for m in METRICS],
+    ("expanded_nodes", "INTEGER"),
+    ("search_time_s", "REAL"),
+    ("total_time_s", "REAL"),
+    ("run_wall_s", "REAL"),
+    ("run_cpu_s", "REAL"),
+    ("world_time_s", "REAL"),
+    ("time_limit_s", "REAL"),
+    ("n_obstacles", "INTEGER"),
+    ("density", "REAL"),
+    ("clutter", "REAL"),
+    ("occupied_fraction", "REAL"),
+    ("difficulty", "TEXT"),
+    ("metrics", "TEXT"),
+    ("stats", "TEXT"),
+    ("software_version", "TEXT"),
+    ("worker", "TEXT"),
+    ("host", "TEXT"),
+    ("finished_at", "TEXT"),
+]
+RUN_FIELDS = [c for c, _ in RUN_COLUMNS]
+# columns that legitimately differ between two executions of the same run
+NONDETERMINISTIC = ("search_time_s", "total_time_s", "run_wall_s", "run_cpu_s", "world_time_s", "worker", "host",
+                    "finished_at", "stats", "sweep")
+
+SCENARIO_COLUMNS: list[tuple[str, str]] = [
+    ("scenario_hash", "TEXT PRIMARY KEY"),
+    ("source_key", "TEXT"),
+    ("name", "TEXT"),
+    ("yaml", "TEXT"),
+    ("generator_version", "INTEGER"),
+    ("feasible", "INTEGER"),
+    ("n_obstacles", "INTEGER"),
+    ("occupied_fraction", "REAL"),
+    ("difficulty", "TEXT"),
+]
+
+
+def canonical_json(obj) -> str:
+    """The one JSON spelling of a value used in run keys (sorted keys, no spaces)."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def run_key(scenario_hash: str, planner: str, params: dict, seed: int, generator_version: int | None) -> str:
+    """Identity of one run: scenario content hash + planner + canonical params + seed (+ generator version)."""
+    blob = canonical_json([scenario_hash, planner, params or {}, int(seed), generator_version])
+    return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+
+def utcnow() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+class ResultStore:
+    """The results database (opened read-write, created if missing)."""
+
+    def __init__(self, path: str | Path, readonly: bool = False):
+        self.path = Path(path)
+        if readonly:
+            if not self.path.is_file():
+                from ..errors import InputError
+
+                raise InputError("db", f"{str(self.path)!r} does not exist")
+            self.con = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30, isolation_level=None)
+        else:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self.con = sqlite3.connect(str(self.path), timeout=30, isolation_level=None)
+            self.con.execute("PRAGMA journal_mode=WAL")
+            self.con.execute("PRAGMA synchronous=FULL")
+            self._create()
+        self._check_schema()
+
+    # ---------------------------------------------------------------- schema
+    def _create(self) -> None:
+        cols = ", ".join(f"{c} {t}" for c, t in RUN_COLUMNS)
+        scols = ", ".join(f"{c} {t}" for c, t in SCENARIO_COLUMNS)
+        with self.transaction():
+            self.con.execute("CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT)")
+            self.con.execute("INSERT OR IGNORE INTO meta VALUES ('schema_version', ?)", (str(SCHEMA_VERSION),))
+            self.con.execute(f"CREATE TABLE IF NOT EXISTS runs ({cols})")
+            self.con.execute(f"CREATE TABLE IF NOT EXISTS scenarios ({scols})")
+            self.con.execute("CREATE INDEX IF NOT EXISTS scenarios_source ON scenarios(source_key)")
+            self.con.execute("CREATE INDEX IF NOT EXISTS runs_planner ON runs(planner, status)")
+            self.con.execute("CREATE INDEX IF NOT EXISTS runs_source ON runs(source_key)")
+            self.con.execute("CREATE TABLE IF NOT EXISTS sweeps (id INTEGER PRIMARY KEY AUTOINCREMENT, name TEXT, "
+                             "spec TEXT, args TEXT, software_version TEXT, started_at TEXT, finished_at TEXT, "
+                             "planned_runs INTEGER, skipped_runs INTEGER, new_runs INTEGER, outcome TEXT)")
+
+    def _check_schema(self) -> None:
+        from ..errors import InputError
+
+        try:
+            row = self.con.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        except sqlite3.DatabaseError as err:
+            raise InputError("db", f"{str(self.path)!r} is not an ftastar results database ({err})") from None
+        if row is None or int(row[0]) != SCHEMA_VERSION:
+            raise InputError("db", f"{str(self.path)!r} has schema version {row and row[0]}; "
+                                   f"this ftastar reads version {SCHEMA_VERSION}")
+
+    def transaction(self):
+        store = self
+
+        class _Tx:
+            def __enter__(self):
+                store.con.execute("BEGIN IMMEDIATE")
+
+            def __exit__(self, et, ev, tb):
+                store.con.execute("COMMIT" if et is None else "ROLLBACK")
+                return False
+
+        return _Tx()
+
+    def close(self) -> None:
+        self.con.close()
+
+    # ---------------------------------------------------------------- reads
+    def run_keys(self, statuses: tuple[str, ...] | None = None) -> set[str]:
+        if statuses is None:
+            return {r[0] for r in self.con.execute("SELECT run_key FROM runs")}
+        q = ",".join("?" * len(statuses))
+        return {r[0] for r in self.con.execute(f"SELECT run_key FROM runs WHERE status IN ({q})", statuses)}
+
+    def scenario_for_source(self, source_key: str) -> dict | None:
+        row = self.con.execute("SELECT scenario_hash, feasible, n_obstacles, occupied_fraction, difficulty "
+                               "FROM scenarios WHERE source_key=? LIMIT 1", (source_key,)).fetchone()
+        if row is None:
+            return None
+        return {"scenario_hash": row[0], "feasible": row[1], "n_obstacles": row[2], "occupied_fraction": row[3],
+                "difficulty": json.loads(row[4]) if row[4] else {}}
+
+    def count(self) -> int:
+        return int(self.con.execute("SELECT COUNT(*) FROM runs").fetchone()[0])
+
+    def integrity_ok(self) -> bool:
+        return self.con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
+
+    # ---------------------------------------------------------------- writes
+    def put(self, scenario: dict | None, rows: list[dict], replace_keys: set[str] | frozenset = frozenset()) -> int:
+        """Commit one task's scenario and rows atomically; returns the number of rows written."""
+        n = 0
+        with self.transaction():
+            if scenario is not None:
+                vals = [scenario.get(c) for c, _ in SCENARIO_COLUMNS]
+                self.con.execute(f"INSERT OR IGNORE INTO scenarios VALUES ({','.join('?' * len(vals))})", vals)
+                # failure rows stored before this world could be built carry a stand-in identity
+                # (sweep.standin_hash); now that it exists they are superseded
+                self.con.execute("DELETE FROM runs WHERE source_key=? AND scenario_hash=?",
+                                 (scenario["source_key"], f"unbuilt:{scenario['source_key']}"))
+            for r in rows:
+                vals = [_sql(r.get(c)) for c in RUN_FIELDS]
+                verb = "INSERT OR REPLACE" if r["run_key"] in replace_keys else "INSERT OR IGNORE"
+                cur = self.con.execute(f"{verb} INTO runs VALUES ({','.join('?' * len(vals))})", vals)
+                n += cur.rowcount
+        return n
+
+    def begin_sweep(self, name: str, spec_text: str, args: dict, planned: int, skipped: int) -> int:
+        from .. import __version__
+
+        with self.transaction():
+            cur = self.con.execute("INSERT INTO sweeps (name, spec, args, software_version, started_at, planned_runs, "
+                                   "skipped_runs, outcome) VALUES (?,?,?,?,?,?,?,?)",
+                                   (name, spec_text, canonical_json(args), __version__, utcnow(), planned, skipped,
+                                    "running"))
+        return int(cur.lastrowid)
+
+    def end_sweep(self, sweep_id: int, new_runs: int, outcome: str) -> None:
+        with self.transaction():
+            self.con.execute("UPDATE sweeps SET finished_at=?, new_runs=?, outcome=? WHERE id=?",
+                             (utcnow(), new_runs, outcome, sweep_id))
+
+    # ---------------------------------------------------------------- frames
+    def dataframe(self):
+        """All runs as a pandas DataFrame (difficulty JSON expanded as ``d_<key>`` columns)."""
+        import pandas as pd
+
+        df = pd.read_sql_query("SELECT * FROM runs ORDER BY rowid", self.con)
+        if len(df) and "difficulty" in df:
+            extra = pd.json_normalize([json.loads(x) if x else {} for x in df["difficulty"]])
+            extra.columns = [f"d_{c}" for c in extra.columns]
+            df = pd.concat([df.reset_index(drop=True), extra], axis=1)
+        return df
+
+
+def _sql(v):
+    if isinstance(v, (dict, list)):
+        return canonical_json(v)
+    if isinstance(v, bool):
+        return int(v)
+    if isinstance(v, float) and v != v:
+        return None
+    return v
+
+
+# ====================================================================== analysis
+DEFAULT_SUMMARY_METRICS = ("length_ratio", "length_m", "min_clearance_m", "max_turn_angle_deg", "risk_integral",
+                           "total_time_s")
+
+
+def with_derived(df):
+    """Add ``config`` (planner + non-default params) and ``length_ratio`` (length / A* length, same world)."""
+    import pandas as pd
+
+    df = df.copy()
+    if not len(df):
+        df["config"] = []
+        df["length_ratio"] = []
+        return df
+    multi = df.groupby("planner")["params"].nunique()
+    df["config"] = [p if multi.get(p, 1) == 1 else f"{p} {pr}" for p, pr in zip(df["planner"], df["params"])]
+    ref = df[(df["planner"] == "astar") & (df["params"] == "{}") & (df["status"] == "found")]
+    ref = ref.groupby("scenario_hash")["length_m"].first()
+    df["length_ratio"] = df["length_m"] / df["scenario_hash"].map(ref)
+    df["length_ratio"] = pd.to_numeric(df["length_ratio"], errors="coerce")
+    return df
+
+
+def _difficulty_column(df, by: str):
+    if by in df.columns:
+        return by
+    if f"d_{by}" in df.columns:
+        return f"d_{by}"
+    from ..errors import InputError
+
+    cands = sorted({c for c in df.columns if c in ("n_obstacles", "density", "clutter", "occupied_fraction",
+                                                   "scenario_name", "sweep")} | {c[2:] for c in df.columns
+                                                                                 if c.startswith("d_")})
+    raise InputError("--by", f"no column {by!r}; available: {', '.join(cands)}")
+
+
+def summarize(df, by: str = "n_obstacles", metrics=DEFAULT_SUMMARY_METRICS, bins: int | None = None):
+    """Per (planner config, difficulty): counts, success rate, median and quartiles of each metric.
+
+    Success rate = found / (runs - infeasible).  Metric statistics are over the
+    runs that found a path.  Returns a DataFrame of numbers.
+    """
+    import numpy as np
+    import pandas as pd
+
+    df = with_derived(df)
+    col = _difficulty_column(df, by)
+    key = df[col]
+    if bins and pd.api.types.is_numeric_dtype(key) and key.nunique() > bins:
+        key = pd.qcut(key, bins, duplicates="drop").astype(str)
+    df = df.assign(_d=key)
+    rows = []
+    for (cfg, d), g in df.groupby(["config", "_d"], sort=True, dropna=False):
+        n = len(g)
+        st = g["status"].value_counts()
+        infeas = int(st.get("infeasible", 0))
+        found = int(st.get("found", 0))
+        r = {"planner": cfg, by: d, "runs": n, "found": found,
+             "success": found / (n - infeas) if n > infeas else np.nan,
+             "no_path": int(st.get("no_path", 0)), "limit": int(st.get("limit", 0)), "failed": int(st.get("failed", 0)),
+             "timeout": int(st.get("timeout", 0)), "error": int(st.get("error", 0)), "infeasible": infeas}
+        ok = g[g["status"] == "found"]
+        for m in metrics:
+            if m not in ok.columns:
+                continue
+            v = pd.to_numeric(ok[m], errors="coerce").dropna()
+            r[f"{m}_q1"], r[f"{m}_median"], r[f"{m}_q3"] = ((float(v.quantile(0.25)), float(v.median()),
+                                                             float(v.quantile(0.75))) if len(v) else (np.nan,) * 3)
+        rows.append(r)
+    return pd.DataFrame(rows)
+
+
+def format_summary(summary, by: str, metrics=DEFAULT_SUMMARY_METRICS) -> str:
+    """The summary as a fixed-width text table: ``median [q1, q3]`` per metric."""
+    import math
+
+    def num(x):
+        if x is None or (isinstance(x, float) and math.isnan(x)):
+            return "-"
+        a = abs(x)
+        return f"{x:.3g}" if a < 10 else f"{x:.1f}" if a < 1000 else f"{x:.0f}"
+
+    out = []
+    for _, r in summary.iterrows():
+        o = {"planner": r["planner"], by: r[by], "runs": r["runs"],
+             "success": "-" if r["success"] != r["success"] else f"{100 * r['success']:.0f}%"}
+        for k in ("no_path", "limit", "failed", "timeout", "error", "infeasible"):
+            if summary[k].sum():
+                o[k] = r[k]
+        for m in metrics:
+            if f"{m}_median" in summary.columns:
+                o[f"{m} med [q1, q3]"] = (f"{num(r[m + '_median'])} [{num(r[m + '_q1'])}, {num(r[m + '_q3'])}]"
+                                          if r[m + "_median"] == r[m + "_median"] else "-")
+        out.append(o)
+    import pandas as pd
+
+    return pd.DataFrame(out).to_string(index=False)
+
+
+def plot_results(df, by: str, out_path: str | Path, title: str | None = None) -> None:
+    """Success rate and path-quality spread (median, IQR band) vs difficulty, one line per planner."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import numpy as np
+    import pandas as pd
+
+    metrics = ["length_ratio", "min_clearance_m", "max_turn_angle_deg", "total_time_s"]
+    s = summarize(df, by, metrics)
+    numeric = pd.api.types.is_numeric_dtype(s[by])
+    levels = sorted(s[by].unique()) if numeric else list(dict.fromkeys(s[by]))
+    pos = {lv: (float(lv) if numeric else i) for i, lv in enumerate(levels)}
+    fig, grid = plt.subplots(2, 3, figsize=(13.5, 7.6))
+    axes = list(grid.ravel()[:1 + len(metrics)])
+    legend_ax = grid.ravel()[-1]
+    legend_ax.axis("off")
+    labels = {"success": "success rate (found / feasible)", "length_ratio": "path length / A* length",
+              "min_clearance_m": "min clearance [m]", "max_turn_angle_deg": "max turn angle [deg]",
+              "total_time_s": "planner time [s]"}
+    n_cfg = s["planner"].nunique()
+    for i, (cfg, g) in enumerate(s.groupby("planner")):
+        g = g.sort_values(by, key=lambda c: c.map(pos))
+        x = g[by].map(pos).to_numpy(float)
+        dy = (i - (n_cfg - 1) / 2) * 0.8  # identical rates (e.g. all 100 %) stay visible side by side
+        ln, = axes[0].plot(x, 100 * g["success"] + dy, marker="o", label=cfg)
+        for ax, m in zip(axes[1:], metrics):
+            med = g[f"{m}_median"].to_numpy(float)
+            if np.all(np.isnan(med)):
+                continue
+            ax.plot(x, med, marker="o", color=ln.get_color())
+            ax.fill_between(x, g[f"{m}_q1"].to_numpy(float), g[f"{m}_q3"].to_numpy(float), color=ln.get_color(),
+                            alpha=0.15, linewidth=0)
+    axes[0].set_ylabel(labels["success"] + " [%]\n(lines offset by <= 2 points to stay apart)")
+    axes[0].set_ylim(-3, 103)
+    for ax, m in zip(axes[1:], metrics):
+        ax.set_ylabel(labels[m] + " (median, IQR)")
+    axes[-1].set_yscale("log")
+    for ax in axes:
+        ax.set_xlabel(by)
+        ax.grid(alpha=0.3)
+        if not numeric:
+            ax.set_xticks(range(len(levels)), [str(v) for v in levels], rotation=30)
+    handles, names = axes[0].get_legend_handles_labels()
+    legend_ax.legend(handles, names, loc="center", fontsize=9, title="planner (lines: median, bands: IQR)",
+                     title_fontsize=9, frameon=False)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    Path(out_path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out_path, dpi=110)
+    plt.close(fig)
+
+
+def export(df, out_path: str | Path) -> None:
+    p = Path(out_path)
+    if p.suffix == ".parquet":
+        df.to_parquet(p, index=False)
+    elif p.suffix == ".csv":
+        df.to_csv(p, index=False)
+    else:
+        from ..errors import InputError
+
+        raise InputError("--export", f"{str(p)!r}: use a .parquet or .csv file name")
