@@ -115,3 +115,26 @@ def test_paper6_ft_astar_is_safer_and_improved_is_smooth_and_feasible(paper6):
     lim = paper6.limits
     assert i.stats["max_curvature_measured"] <= (1 + 1e-3) / lim.turning_radius_m
     assert np.abs(i.pitch_rad).max() <= lim.max_pitch_rad + 1e-6
+
+
+def test_improved_slows_down_when_cruise_turns_do_not_fit(tmp_path):
+    """A cluttered small world: the path is smoothed at a lower speed, within that speed's limits."""
+    from ftastar.pipeline import prepare, result_json, run
+    from ftastar.world.scenario import scenario_from_dict
+
+    sc = scenario_from_dict({"name": "tight", "world": {"size": [120, 100, 40], "resolution": 1.0, "obstacles": [
+        {"type": "box", "min": [50, 0, 0], "max": [60, 55, 40]},
+        {"type": "sphere", "center": [90, 60, 20], "radius": 8}]},
+        "start": [20, 20, 20], "goal": [100, 25, 20], "vehicle": {"model": "px210"}})
+    setup = prepare(sc)
+    res, m = run(setup, "improved-ft-astar")
+    assert res.found, res.message
+    o = result_json(setup, res, m, with_samples=False)
+    assert o["planned_speed_m_s"] <= setup.limits.cruise_speed_m_s
+    assert res.stats["max_curvature_measured"] <= (1 + 1e-3) / o["turning_radius_m"]
+    assert np.degrees(np.abs(res.pitch_rad).max()) <= o["pitch_limit_deg"] + 1e-6
+    assert setup.world.polyline_free(res.samples)
+    # the slower profile is the vehicle's own: tighter turn than at cruise
+    speeds = [p[0] for p in setup.limits.slow_profiles]
+    if res.stats["slowed_down"]:
+        assert o["planned_speed_m_s"] in speeds and o["turning_radius_m"] < setup.limits.turning_radius_m

@@ -53,7 +53,27 @@ def limits_of(vehicle, spec=None) -> Limits:
         max_accel_m_s2=float(lim.max_accel_m_s2),
         max_thrust_n=float(lim.max_thrust_n),
         cruise_thrust_n=float(vehicle.X_u * lim.cruise_speed_m_s + vehicle.X_uu * lim.cruise_speed_m_s**2),
+        slow_profiles=slow_profiles(vehicle, lim.cruise_speed_m_s, turn_margin, pitch_margin),
     )
+
+
+def slow_profiles(vehicle, cruise_m_s: float, turn_margin: float, pitch_margin: float,
+                  fractions=(2 / 3, 1 / 3)) -> tuple:
+    """(speed, turning radius, climb limit) at fractions of cruise speed, with the planning margins.
+
+    A slower vehicle turns tighter (yaw moment is limited, eq. 8) and climbs steeper
+    (heave speed over surge speed); the improved FT-A* uses these when a path
+    cannot be smoothed at cruise speed.
+    """
+    import math
+
+    out = []
+    for f in fractions:
+        u = f * cruise_m_s
+        r = float(vehicle.min_turning_radius_m(u)) * turn_margin
+        p = min(math.atan2(vehicle.max_heave_speed_m_s, u), math.radians(80.0)) * pitch_margin
+        out.append((u, r, p))
+    return tuple(out)
 
 
 def prepare(scenario: Scenario | str | Path, seed: int = 0) -> Setup:
@@ -152,8 +172,10 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
         **{k: v for k, v in metrics.items() if k != "length_m"},
         "vehicle_radius_m": setup.limits.radius_m,
         "inflation_m": setup.world.inflation_m,
-        "turning_radius_m": setup.limits.turning_radius_m,
-        "pitch_limit_deg": float(np.degrees(setup.limits.max_pitch_rad)),
+        # the limits the path was built under (a smoothing planner may have slowed down to turn tighter)
+        "turning_radius_m": result.stats.get("turning_radius_m", setup.limits.turning_radius_m),
+        "pitch_limit_deg": result.stats.get("pitch_limit_deg", float(np.degrees(setup.limits.max_pitch_rad))),
+        "planned_speed_m_s": result.stats.get("planned_speed_m_s", setup.limits.cruise_speed_m_s),
         "start": setup.problem.start_m.tolist(),
         "goal": setup.problem.goal_m.tolist(),
         "world_timings_s": setup.timings,

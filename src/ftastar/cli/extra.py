@@ -24,8 +24,10 @@ def cmd_track(args) -> int:
         if not result.found:
             runs[name] = (result, None, {"planner": name, "reached_goal": False, "reason": "no path", "plan": plan})
             continue
+        # fly at the speed the path was planned for (slower when the planner had to turn tighter)
+        speed = result.stats.get("planned_speed_m_s")
         tr = simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
-                               goal_tolerance_m=args.goal_tolerance)
+                               goal_tolerance_m=args.goal_tolerance, speed_m_s=speed)
         obj = tr.to_dict()
         obj["planner"] = name
         obj["plan"] = plan

@@ -31,6 +31,8 @@ class Limits:
     max_accel_m_s2: float = 0.2
     max_thrust_n: float = 50.0
     cruise_thrust_n: float = 10.0  # propulsion force at the planned steady motion (eq. 19's |tau|)
+    #: slower alternatives (speed m/s, turning radius m, max pitch rad), tighter turns and steeper climbs
+    slow_profiles: tuple = ()
 
 
 @dataclass

@@ -75,6 +75,16 @@ class ImprovedFTAStarPlanner:
                 res.message = f"{first.message}; risk-weighted fallback: {res.message}"
         return res
 
+    def _profiles(self, problem: PlanningProblem) -> list[tuple[float, float, float]]:
+        """(speed, turning radius, climb limit) to try: cruise first, then the vehicle's slower profiles."""
+        lim = problem.limits
+        rho = self.turning_radius_m or lim.turning_radius_m
+        pitch = math.radians(self.pitch_limit_deg) if self.pitch_limit_deg else lim.max_pitch_rad
+        out = [(lim.cruise_speed_m_s, rho, pitch)]
+        if self.turning_radius_m is None and self.pitch_limit_deg is None:
+            out += [tuple(p) for p in lim.slow_profiles]
+        return out
+
     def _plan_with(self, searcher, problem: PlanningProblem, mode: str) -> PlanResult:
         base = searcher.plan(problem)
         t0 = time.perf_counter() - base.total_time_s
@@ -90,15 +100,21 @@ class ImprovedFTAStarPlanner:
         keep = prune_waypoints(problem.world, raw, field, self.prune_tol)
         pruned = raw[keep]
         t2 = time.perf_counter()
-        rho = self.turning_radius_m or problem.limits.turning_radius_m
-        pitch = math.radians(self.pitch_limit_deg) if self.pitch_limit_deg else problem.limits.max_pitch_rad
-        sm = dubins_smooth(problem.world, pruned, raw, keep, rho, pitch, self.sample_step_m,
-                           self.max_refinements, self.dubins_model)
+        failures = []
+        for speed, rho, pitch in self._profiles(problem):
+            sm = dubins_smooth(problem.world, pruned, raw, keep, rho, pitch, self.sample_step_m,
+                               self.max_refinements, self.dubins_model)
+            if sm.ok:
+                break
+            failures.append(f"at {speed:.2f} m/s: {sm.message}")
+        if not sm.ok:
+            sm.message = "; ".join(failures)
         t3 = time.perf_counter()
         stats.update(raw_waypoints=int(len(raw)), pruned_waypoints=int(len(pruned)),
                      final_waypoints=int(len(sm.waypoints)), smoothing_refinements=sm.refinements,
                      waypoint_reduction=1.0 - len(sm.waypoints) / len(raw), prune_s=t2 - t1, smooth_s=t3 - t2,
-                     turning_radius_m=rho, pitch_limit_deg=math.degrees(pitch), dubins_cases=sm.piece_cases,
+                     turning_radius_m=rho, pitch_limit_deg=math.degrees(pitch), planned_speed_m_s=speed,
+                     slowed_down=speed < problem.limits.cruise_speed_m_s - 1e-9, dubins_cases=sm.piece_cases,
                      smoothed=sm.ok, ft_astar_length_m=base.length_m)
         if not sm.ok:
             return PlanResult(self.name, "failed", sm.waypoints, expanded_nodes=base.expanded_nodes,
