@@ -54,7 +54,10 @@ def run(src: Path, res) -> dict:
     t0 = time.perf_counter()
     w = build_world(WorldSpec(resolution=tuple(res), terrain=spec), 1.0, 1.0, conservative=True)
     total = time.perf_counter() - t0
-    return {"load_s": load_s, "world_s": total, "terrain_s": w.timings["load_s"],
+    from ftastar.fields import SafetyFieldParams, build_safety_field
+
+    _, fst = build_safety_field(w, SafetyFieldParams(), 1.5433, 0.9, 12.7)  # px210 at cruise
+    return {"load_s": load_s, "world_s": total, "terrain_s": w.timings["load_s"], "field_s": fst["build_s"],
             "raster_s": w.timings["rasterize_s"] + w.timings["inflate_s"],
             "shape": w.grid.shape, "voxels": w.grid.n_voxels}
 
@@ -68,13 +71,14 @@ def main() -> None:
             for res in ((100.0, 100.0, 5.0), (50.0, 50.0, 5.0)):
                 rows.append((kind, res, run(path, res)))
     print(f"synthetic {N} x {N} bathymetry grid ({sys.platform}, numpy {np.__version__})")
-    head = "| source | resolution (m) | grid | voxels | load + resample (s) | build_world (s) | of which terrain (s) | occupancy (s) |"
+    head = ("| source | resolution (m) | grid | voxels | load + resample (s) | build_world (s) | of which terrain (s) "
+            "| occupancy (s) | safety field (s) |")
     print(head)
-    print("|" + "---|" * 8)
+    print("|" + "---|" * 9)
     for kind, res, r in rows:
         shape = "x".join(str(n) for n in r["shape"])
         print(f"| {kind} | {res[0]:g} x {res[1]:g} x {res[2]:g} | {shape} | {r['voxels'] / 1e6:.1f} M | "
-              f"{r['load_s']:.2f} | {r['world_s']:.2f} | {r['terrain_s']:.2f} | {r['raster_s']:.2f} |")
+              f"{r['load_s']:.2f} | {r['world_s']:.2f} | {r['terrain_s']:.2f} | {r['raster_s']:.2f} | {r['field_s']:.2f} |")
 
 
 if __name__ == "__main__":
