@@ -6,8 +6,6 @@ import json
 import time
 from pathlib import Path
 
-import numpy as np
-
 
 def cmd_track(args) -> int:
     from ..pipeline import prepare, result_json, run

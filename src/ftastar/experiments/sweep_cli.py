@@ -186,22 +186,15 @@ def build_parser():
 def main(argv: list[str] | None = None) -> int:
     import signal
 
-    from ..errors import InputError
-
     args = build_parser().parse_args(argv)
 
     def _term(signum, frame):  # SIGTERM ends like Ctrl-C: close the cluster, keep the DB consistent
         raise KeyboardInterrupt
 
     signal.signal(signal.SIGTERM, _term)
-    try:
-        return int(args.func(args))
-    except InputError as err:
-        print(f"ftastar: error: {err}", file=sys.stderr)
-        return EXIT_INPUT
-    except KeyboardInterrupt:
-        print("ftastar: interrupted", file=sys.stderr)
-        return 130
+    from ..cli.main import dispatch
+
+    return dispatch(args)
 
 
 if __name__ == "__main__":  # pragma: no cover

@@ -5,8 +5,6 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
-
 from ..path.prune import prune_waypoints
 from ..path.smooth import dubins_smooth
 from .base import PlanningProblem, PlanResult, register
