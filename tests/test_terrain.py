@@ -326,3 +326,30 @@ def test_mismatched_or_unordered_coordinates(tmp_path):
         scenario_from_dict({"name": "x", "world": {"terrain": {"source": "topobathy", "region": [-123, -124, 48, 48.5]}},
                             "start": [0, 0, 0], "goal": [1, 1, 1]})
     assert e.value.field == "world.terrain.region"
+
+
+def test_juan_de_fuca_improved_ft_astar_keeps_altitude_on_every_sample():
+    """The issue's acceptance: `plan juan-de-fuca --planner improved-ft-astar`, every final sample
+    at least min_altitude above the seabed interpolated from the raw data, within the depth bounds."""
+    from pyproj import Transformer
+
+    from ftastar.pipeline import prepare, result_json, run
+
+    setup = prepare("juan-de-fuca")
+    res, m = run(setup, "improved-ft-astar")
+    assert res.found, res.message
+    sc, w = setup.scenario, setup.world
+    lon0, lon1, lat0, lat1 = sc.world.terrain.region
+    crs = f"+proj=aeqd +lat_0={0.5 * (lat0 + lat1)} +lon_0={0.5 * (lon0 + lon1)} +datum=WGS84 +units=m +no_defs"
+    inv = Transformer.from_crs(crs, "EPSG:4326", always_xy=True)
+    west, south = w.terrain.bathy.offset_m
+    S = res.samples
+    oracle, *_ = _raw_topobathy_oracle()
+    lo, la = inv.transform(S[:, 0] + west, S[:, 1] + south)
+    altitude = S[:, 2] - oracle(np.c_[la, lo])
+    tspec = sc.world.terrain
+    assert altitude.min() >= tspec.min_altitude_m
+    assert (-S[:, 2]).min() >= tspec.min_depth_m - 1e-9 and (-S[:, 2]).max() <= tspec.max_depth_m + 1e-9
+    o = result_json(setup, res, m, with_samples=False)
+    assert o["min_altitude_m"] == pytest.approx(w.terrain.path_report(S)["min_altitude_m"])
+    assert o["min_altitude_m"] >= tspec.min_altitude_m and len(o["samples_latlon"]) <= 2001
