@@ -39,6 +39,7 @@ def test_plan_json_has_the_documented_keys(tmp_path):
     S = np.array(o["samples"])
     assert np.linalg.norm(np.diff(S, axis=0), axis=1).max() <= 0.5 + 1e-9
     assert np.allclose(S[0], o["start"]) and np.allclose(S[-1], o["goal"])
+    assert len(o["samples_heading_deg"]) == len(S) == len(o["samples_pitch_deg"])
     assert o["min_clearance_m"] >= o["vehicle_radius_m"]
     assert (tmp_path / "o" / "result.json").is_file() and (tmp_path / "o" / "scene.png").stat().st_size > 10_000
 

@@ -184,6 +184,10 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
     }
     if with_samples:
         out["samples"] = np.round(result.samples, 4).tolist()
+        if result.headings_rad is not None and len(result.samples):
+            # heading (from +x, counter-clockwise) and pitch (+ climbing) at every sample: Figure 5's profile
+            out["samples_heading_deg"] = np.round(np.degrees(result.headings_rad), 3).tolist()
+            out["samples_pitch_deg"] = np.round(np.degrees(result.pitch_rad), 3).tolist()
     if setup.world.terrain is not None and result.found:
         # the full 0.5 m sampling of a 100 km transit is ~200,000 points; the report keeps <= 2,000
         S = result.samples
