@@ -55,19 +55,24 @@ def headings_and_pitch(points_m) -> tuple[np.ndarray, np.ndarray]:
     return np.append(psi, psi[-1]), np.append(theta, theta[-1])
 
 
-def turning_angles(points_m) -> np.ndarray:
-    """Angle (rad) between consecutive segment directions at each interior vertex."""
+def _turns(points_m, eps: float):
+    """Turning angle (rad) at each interior vertex and the lengths of the (non-degenerate) segments."""
     P = np.asarray(points_m, dtype=np.float64)
     if len(P) < 3:
-        return np.zeros(0)
+        return np.zeros(0), np.zeros(0)
     d = np.diff(P, axis=0)
     n = np.linalg.norm(d, axis=1)
-    keep = n > 1e-12
-    d = d[keep] / n[keep][:, None]
+    keep = n > eps
+    d, n = d[keep], n[keep]
     if len(d) < 2:
-        return np.zeros(0)
-    c = np.clip((d[:-1] * d[1:]).sum(axis=1), -1.0, 1.0)
-    return np.arccos(c)
+        return np.zeros(0), n
+    u = d / n[:, None]
+    return np.arccos(np.clip((u[:-1] * u[1:]).sum(axis=1), -1.0, 1.0)), n
+
+
+def turning_angles(points_m) -> np.ndarray:
+    """Angle (rad) between consecutive segment directions at each interior vertex."""
+    return _turns(points_m, 1e-12)[0]
 
 
 def turning_point_count(points_m, tol_rad: float = 1e-6) -> int:
@@ -77,15 +82,7 @@ def turning_point_count(points_m, tol_rad: float = 1e-6) -> int:
 
 def curvature(points_m) -> np.ndarray:
     """Discrete curvature (1/m) at interior samples: turning angle / mean adjacent step."""
-    P = np.asarray(points_m, dtype=np.float64)
-    if len(P) < 3:
-        return np.zeros(0)
-    d = np.diff(P, axis=0)
-    n = np.linalg.norm(d, axis=1)
-    keep = n > 1e-9
-    d, n = d[keep], n[keep]
-    if len(d) < 2:
-        return np.zeros(0)
-    u = d / n[:, None]
-    ang = np.arccos(np.clip((u[:-1] * u[1:]).sum(axis=1), -1.0, 1.0))
+    ang, n = _turns(points_m, 1e-9)
+    if len(ang) == 0:
+        return ang
     return ang / (0.5 * (n[:-1] + n[1:]))
