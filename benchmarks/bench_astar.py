@@ -1,6 +1,6 @@
 """A* speed and memory: against the compiled C++ yardstick, pathfinding3d and networkx, in one run.
 
-usage: .venv/bin/python benchmarks/bench_astar.py [--quick]
+usage: .venv/bin/python benchmarks/bench_astar.py [--quick] [--peers-only]
 Prints markdown tables (copy them into docs/benchmarks.md with the command).
 """
 
@@ -130,8 +130,52 @@ def peers_100(seed=0):
     return {"ours_s": ours_s, "ours_len": o.cost, "pf3d_s": pf_s, "pf3d_len": pf_len, "nx_s": nx_s, "nx_len": nx_len}
 
 
+def peers_random_queries(n_queries=8, seed=0):
+    """Total time of several random free-to-free queries on the same 100^3 world: ours vs pathfinding3d."""
+    from pathfinding3d.core.diagonal_movement import DiagonalMovement
+    from pathfinding3d.core.grid import Grid
+    from pathfinding3d.finder.a_star import AStarFinder
+
+    from ftastar.search import GridSearchSpace
+    from ftastar.world.grid import VoxelGrid
+
+    n = 100
+    rng = np.random.default_rng(seed)
+    blocked = np.zeros((n, n, n), bool)
+    for _ in range(40):
+        c = rng.integers(5, n - 5, 3)
+        h = rng.integers(2, 9, 3)
+        blocked[c[0] - h[0]:c[0] + h[0], c[1] - h[1]:c[1] + h[1], c[2] - h[2]:c[2] + h[2]] = True
+    g = VoxelGrid((0, 0, 0), (1, 1, 1), blocked.shape)
+    b = g.new_padded(np.uint8, 0, border=1)
+    VoxelGrid.interior(b)[:] = blocked
+    sp = GridSearchSpace(g, b)
+    free = np.argwhere(~blocked)
+    pairs = [free[rng.integers(len(free), size=2)] for _ in range(n_queries)]
+    sp.search(*pairs[0])
+    ours = theirs = 0.0
+    same = True
+    for s, t in pairs:
+        t0 = time.perf_counter()
+        o = sp.search(s, t)
+        ours += time.perf_counter() - t0
+        grid = Grid(matrix=(~blocked).astype(int))
+        t0 = time.perf_counter()
+        path, _ = AStarFinder(diagonal_movement=DiagonalMovement.only_when_no_obstacle).find_path(
+            grid.node(*s), grid.node(*t), grid)
+        theirs += time.perf_counter() - t0
+        L = float(np.linalg.norm(np.diff(np.array([p.identifier for p in path], float), axis=0), axis=1).sum())
+        same &= abs(L - o.cost) < 1e-6
+    return ours, theirs, same
+
+
 def main():
     quick = "--quick" in sys.argv
+    if "--peers-only" in sys.argv:
+        o, t, same = peers_random_queries()
+        print(f"8 random queries on the 100^3 world: ours {o:.4f} s, pathfinding3d {t:.3f} s, "
+              f"speed-up {t / o:.0f}x, same lengths: {same}")
+        return
     print("## A* vs the compiled C++ yardstick (same run)\n")
     print("| map | scenarios | ours total_search_s | C++ total_search_s | ratio | ours mismatches | C++ mismatches |")
     print("|---|---|---|---|---|---|---|")
@@ -159,6 +203,9 @@ def main():
     print(f"| ftastar (numba) | {r['ours_s']:.4f} | {r['ours_len']:.3f} | 1 |")
     print(f"| pathfinding3d {''} | {r['pf3d_s']:.3f} | {r['pf3d_len']:.3f} | {r['pf3d_s'] / r['ours_s']:.0f}x |")
     print(f"| networkx astar_path | {r['nx_s']:.3f} | {r['nx_len']:.3f} | {r['nx_s'] / r['ours_s']:.0f}x |")
+    o, t, same = peers_random_queries()
+    print(f"\n8 random queries on the same world: ours {o:.4f} s, pathfinding3d {t:.3f} s, speed-up {t / o:.0f}x, "
+          f"same lengths: {same}")
 
 
 if __name__ == "__main__":
