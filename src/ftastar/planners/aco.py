@@ -71,7 +71,7 @@ from numba import njit
 from ..search.kernel import move_tables
 from ..search.kernel import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult, register
-from .rrt import check_budget, check_number, endpoints_problem, resolve_seed
+from .rrt import budget_spent, check_budget, check_number, endpoints_problem, resolve_seed
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1
@@ -447,9 +447,7 @@ class _ColonyPlanner:
         raw_len_of_answer = None
         t_search = time.perf_counter()
         while True:
-            if self.max_iterations is not None and it >= self.max_iterations:
-                break
-            if self.max_time_s is not None and time.perf_counter() - t_search >= self.max_time_s:
+            if budget_spent(it, t_search, self.max_iterations, self.max_time_s):
                 break
             rstate = rng.integers(0, 2**63, size=self.n_ants, dtype=np.int64).astype(np.uint64)
             gen = _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal,

@@ -85,6 +85,13 @@ def check_budget(max_iterations, max_time_s, what_iter="iterations"):
     return it, tm
 
 
+def budget_spent(it: int, t_start: float, max_iterations, max_time_s) -> bool:
+    """True once the iteration or the wall-time budget (either may be None) is used up."""
+    if max_iterations is not None and it >= max_iterations:
+        return True
+    return max_time_s is not None and time.perf_counter() - t_start >= max_time_s
+
+
 def resolve_seed(problem: PlanningProblem, seed) -> int:
     s = problem.seed if seed is None else seed
     return int(s) if s is not None else 0
@@ -504,9 +511,7 @@ class _TreePlanner:
         first_time = None
         t_search = time.perf_counter()
         while True:
-            if self.max_iterations is not None and it >= self.max_iterations:
-                break
-            if self.max_time_s is not None and time.perf_counter() - t_search >= self.max_time_s:
+            if budget_spent(it, t_search, self.max_iterations, self.max_time_s):
                 break
             k = _CHUNK if self.max_iterations is None else min(_CHUNK, self.max_iterations - it)
             n = int(ist[I_N])

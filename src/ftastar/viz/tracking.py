@@ -13,6 +13,22 @@ import numpy as np  # noqa: E402
 from .scene import PLANNER_COLOURS, plot_scene  # noqa: E402
 
 
+def _time_series(runs: dict, value, ylabel: str, path, title: str = "") -> None:
+    """One line per planner of ``value(TrackResult)`` against time, saved to ``path``."""
+    fig, ax = plt.subplots(figsize=(8, 4))
+    for name, (_, tr) in runs.items():
+        ax.plot(tr.t, value(tr), color=PLANNER_COLOURS.get(name), label=name)
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel(ylabel)
+    if title:
+        ax.set_title(title)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def plot_tracking(setup, runs: dict, out_dir) -> list[Path]:
     """``runs``: {planner: (PlanResult, TrackResult)}.  Writes three PNGs, returns their paths."""
     out = Path(out_dir)
@@ -31,25 +47,7 @@ def plot_tracking(setup, runs: dict, out_dir) -> list[Path]:
     fig.tight_layout()
     fig.savefig(files[0], dpi=110)
     plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for name, (res, tr) in runs.items():
-        ax.plot(tr.t, np.degrees(np.unwrap(tr.eta[:, 3])), color=PLANNER_COLOURS.get(name), label=name)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("heading angle (deg)")
-    ax.set_title("Heading angle over time (cf. paper Figure 5)")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(files[1], dpi=110)
-    plt.close(fig)
-    fig, ax = plt.subplots(figsize=(8, 4))
-    for name, (res, tr) in runs.items():
-        ax.plot(tr.t, tr.cross_track_error_m, color=PLANNER_COLOURS.get(name), label=name)
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("cross-track error (m)")
-    ax.grid(alpha=0.3)
-    ax.legend()
-    fig.tight_layout()
-    fig.savefig(files[2], dpi=110)
-    plt.close(fig)
+    _time_series(runs, lambda tr: np.degrees(np.unwrap(tr.eta[:, 3])), "heading angle (deg)", files[1],
+                 "Heading angle over time (cf. paper Figure 5)")
+    _time_series(runs, lambda tr: tr.cross_track_error_m, "cross-track error (m)", files[2])
     return files
