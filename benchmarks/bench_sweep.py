@@ -107,8 +107,8 @@ def direct(spec_path: Path) -> tuple[float, float, int]:
     import subprocess
     import sys
 
-    code = ("import json, sys; sys.path.insert(0, %r); import bench_sweep as b; "
-            "print(json.dumps(b._direct_in_process(%r)))" % (str(Path(__file__).parent), str(spec_path)))
+    code = (f"import json, sys; sys.path.insert(0, {str(Path(__file__).parent)!r}); import bench_sweep as b; "
+            f"print(json.dumps(b._direct_in_process({str(spec_path)!r})))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     r = json.loads(out.strip().splitlines()[-1])
     return r["wall"], r["cpu"], r["runs"]

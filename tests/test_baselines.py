@@ -1,5 +1,7 @@
 """The paper's §4 baselines: RRT, RRT*, ACO, EACO and the OMPL bridge, on small worlds."""
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -121,7 +123,7 @@ def test_rrt_star_improves_until_budget(small):
     assert st["iterations"] == 6000 and st["first_solution_iteration"] is not None
     assert st["first_solution_time_s"] is not None
     costs = [h["cost_m"] for h in st["best_cost_history"]]
-    assert len(costs) >= 2 and all(a >= b for a, b in zip(costs, costs[1:]))
+    assert len(costs) >= 2 and all(a >= b for a, b in itertools.pairwise(costs))
     assert costs[-1] == pytest.approx(res.length_m, abs=1e-3)
     assert st["cost_m"] == pytest.approx(res.length_m, rel=1e-9)
     assert res.expanded_nodes <= 6001
@@ -211,7 +213,7 @@ def test_bad_parameters_direct_classes():
 
 
 def test_neighbour_grid_matches_brute_force():
-    from ftastar.planners.rrt import _d2, _nearest, _near, _rebuild_buckets
+    from ftastar.planners.rrt import _d2, _near, _nearest, _rebuild_buckets
 
     rng = np.random.default_rng(0)
     lo = np.zeros(3)

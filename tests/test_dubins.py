@@ -36,12 +36,12 @@ from ftastar.path.dubins import (
 )
 from ftastar.path.dubins3d import (
     Dubins3DPath,
+    _menger,  # numerical curvature of sampled points
     altitude_case,
     dubins3d_shortest,
     max_curvature_3d,
     max_curvature_and_pitch,
 )
-from ftastar.path.dubins3d import _menger  # numerical curvature of sampled points
 
 TWO_PI = 2.0 * math.pi
 

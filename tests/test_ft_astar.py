@@ -1,5 +1,7 @@
 """FT-A*: fields, weights, the risk-weighted optimal mode against Dijkstra, and the paper conditions."""
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.sparse.csgraph import dijkstra
@@ -22,7 +24,7 @@ def test_surface_field_is_gaussian_of_surface_distance_and_sum_combines():
     w = small_world([{"type": "box", "min": [10, 10, 5], "max": [15, 20, 15]},
                      {"type": "sphere", "center": [28, 15, 10], "radius": 4}])
     p = SafetyFieldParams(sigma_m=2.0, k_v=0, k_a=0, k_tau=0, cutoff=1e-6)
-    f, st = build_safety_field(w, p, 0.0)
+    f, _st = build_safety_field(w, p, 0.0)
     inner = VoxelGrid.interior(f)
     c = w.grid.voxel_to_world(np.argwhere(np.ones(w.grid.shape, bool)))
     d = np.stack([np.maximum(ob.signed_distance(c[:, 0], c[:, 1], c[:, 2]), 0) for ob in w.obstacles])
@@ -86,7 +88,7 @@ def test_pruning_keeps_path_collision_free_and_never_adds_waypoints():
     assert len(P) < len(res.waypoints) and keep[0] == 0 and keep[-1] == len(res.waypoints) - 1
     # independent check: dense samples of every segment keep the full clearance (radius + margin)
     t = np.linspace(0, 1, 400)[:, None]
-    pts = np.concatenate([a + t * (b - a) for a, b in zip(P[:-1], P[1:])])
+    pts = np.concatenate([a + t * (b - a) for a, b in itertools.pairwise(P)])
     assert w.clearance(pts).min() >= 1.0 - 1e-9
 
 

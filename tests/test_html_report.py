@@ -10,10 +10,10 @@ import pytest
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from ftastar.pipeline import prepare, run  # noqa: E402
-from ftastar.viz import html_report as H  # noqa: E402
-from ftastar.world.grid import VoxelGrid  # noqa: E402
-from ftastar.world.scenario import scenario_from_dict  # noqa: E402
+from ftastar.pipeline import prepare, run
+from ftastar.viz import html_report as H
+from ftastar.world.grid import VoxelGrid
+from ftastar.world.scenario import scenario_from_dict
 
 EVIL = "<script>window.__pwned=1</script>"
 
@@ -54,9 +54,9 @@ def small_report(small, tmp_path_factory):
 @pytest.fixture(scope="module")
 def evil_report(small, tmp_path_factory):
     """Two sections (list form); the first scenario's name and description, and a planner name, are hostile."""
-    setup, runs, flown = small
+    setup, runs, _flown = small
     evil = prepare(small_scenario(name=EVIL, description=f"desc </script><script>window.__pwned=2</script> & {EVIL}"))
-    evil_runs = {f"<img src=x onerror='window.__pwned=3'>": runs["astar"]}
+    evil_runs = {"<img src=x onerror='window.__pwned=3'>": runs["astar"]}
     path = tmp_path_factory.mktemp("report") / "evil.html"
     H.write_report(path, [(evil, evil_runs), (setup, {"astar": runs["astar"]}, None)])
     return path
@@ -170,7 +170,7 @@ def test_strings_are_escaped(evil_report):
 
 
 def test_write_report_rejects_bad_calls(small, tmp_path):
-    setup, runs, _ = small
+    setup, _runs, _ = small
     with pytest.raises(ValueError):
         H.write_report(tmp_path / "x.html", setup)
     with pytest.raises(ValueError):

@@ -1,5 +1,7 @@
 """The A* kernel against independent oracles: scipy Dijkstra on small grids, MovingAI optima."""
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.sparse.csgraph import dijkstra
@@ -31,7 +33,7 @@ def test_astar_equals_dijkstra_on_random_grids(seed, connectivity):
     shape = tuple(rng.integers(6, 14, size=3))
     res = (1.0, 1.0, 1.0) if seed % 2 == 0 else (1.0, 1.5, 0.5)  # anisotropic voxels too
     blocked = rng.random(shape) < 0.3
-    g, space = make_space(blocked, res, connectivity)
+    _g, space = make_space(blocked, res, connectivity)
     graph = grid_graph(blocked, res, connectivity)
     free = np.argwhere(~blocked)
     for _ in range(12):
@@ -47,7 +49,7 @@ def test_astar_equals_dijkstra_on_random_grids(seed, connectivity):
         vox = out.voxels
         assert (vox[0] == s).all() and (vox[-1] == t).all()
         steps = np.diff(vox, axis=0)
-        assert all(legal_move(blocked, a, b) for a, b in zip(vox[:-1], vox[1:]))
+        assert all(legal_move(blocked, a, b) for a, b in itertools.pairwise(vox))
         assert np.sqrt(((steps * res) ** 2).sum(1)).sum() == pytest.approx(dist, rel=1e-9)
         # Dijkstra mode of the same kernel agrees, with at least as many expansions
         out0 = space.search(s, t, CostModel(heuristic=HEUR_ZERO))
@@ -82,7 +84,7 @@ def test_risk_cost_equals_dijkstra_with_same_weights():
 def test_weighted_astar_is_bounded_suboptimal():
     rng = np.random.default_rng(3)
     blocked = rng.random((20, 20, 20)) < 0.3
-    g, space = make_space(blocked)
+    _g, space = make_space(blocked)
     free = np.argwhere(~blocked)
     for _ in range(10):
         s, t = free[rng.integers(len(free), size=2)]
@@ -96,7 +98,7 @@ def test_weighted_astar_is_bounded_suboptimal():
 def test_unreachable_goal_is_no_path_after_exhausting_search():
     blocked = np.zeros((9, 9, 9), bool)
     blocked[4, :, :] = True  # a wall splits the world
-    g, space = make_space(blocked)
+    _g, space = make_space(blocked)
     out = space.search((0, 0, 0), (8, 8, 8))
     assert out.status == "no_path" and np.isinf(out.cost)
     assert out.expanded == 4 * 9 * 9  # every reachable voxel was expanded
@@ -105,7 +107,7 @@ def test_unreachable_goal_is_no_path_after_exhausting_search():
 def test_corner_cutting_is_forbidden():
     blocked = np.zeros((3, 3, 1), bool)
     blocked[1, 0, 0] = True  # diagonal (0,0)->(1,1) would cut this corner
-    g, space = make_space(blocked)
+    _g, space = make_space(blocked)
     out = space.search((0, 0, 0), (1, 1, 0))
     assert out.cost == pytest.approx(2.0)  # two axis moves instead of one sqrt(2)
 
@@ -114,7 +116,7 @@ def test_buffers_are_reused_across_queries():
     rng = np.random.default_rng(11)
     blocked = rng.random((15, 15, 15)) < 0.2
     blocked[0, 0, 0] = blocked[14, 14, 14] = blocked[7, 0, 3] = False
-    g, space = make_space(blocked)
+    _g, space = make_space(blocked)
     a = space.search((0, 0, 0), (14, 14, 14))
     buf = space._g
     space.search((7, 0, 3), (0, 0, 0))
@@ -124,7 +126,7 @@ def test_buffers_are_reused_across_queries():
 
 
 def test_move_tables():
-    offs, deltas, lens, masks, nbr = move_tables((5, 5, 5), (1, 1, 1), 26)
+    offs, deltas, lens, masks, _nbr = move_tables((5, 5, 5), (1, 1, 1), 26)
     assert len(offs) == 26
     assert sorted(set(np.round(lens, 6))) == [1.0, round(np.sqrt(2), 6), round(np.sqrt(3), 6)]
     # bounding box sizes 2, 4, 8 voxels => 1, 3, 7 bits besides the source
@@ -149,7 +151,7 @@ def test_segment_free_matches_dense_sampling():
     # axis-aligned and exact-corner cases
     blocked = np.zeros((3, 3, 3), bool)
     blocked[1, 0, 0] = True
-    g, space = make_space(blocked)
+    _g, space = make_space(blocked)
     assert not space.segment_free((0.5, 0.5, 0.5), (1.5, 1.5, 0.5))  # through the corner of the blocked voxel
     assert space.segment_free((0.5, 1.5, 0.5), (2.5, 1.5, 0.5))
     assert not space.segment_free((0.5, 0.5, 0.5), (3.5, 0.5, 0.5))  # leaves the grid

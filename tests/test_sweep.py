@@ -7,6 +7,7 @@ test-only planners (``tests/sweep_test_planners.py``, loaded by the spec's
 ``imports:``) that spin in numba code, raise or segfault.
 """
 
+import contextlib
 import os
 import signal
 import socket
@@ -36,10 +37,8 @@ def spawn(*args, **kw):
 
 def kill_group(p):
     """End a process we started and everything in its session (cluster processes it spawned)."""
-    try:
+    with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(p.pid, signal.SIGKILL)
-    except (ProcessLookupError, PermissionError):
-        pass
     try:
         p.wait(timeout=30)
     except subprocess.TimeoutExpired:  # pragma: no cover
@@ -83,7 +82,7 @@ def wait_rows(db, n, proc, timeout=120):
         if count_rows(db) >= n:
             return count_rows(db)
         if proc.poll() is not None:
-            out, err = proc.communicate()
+            _out, err = proc.communicate()
             raise AssertionError(f"sweep ended early (rc {proc.returncode}): {err[-2000:]}")
         time.sleep(0.1)
     raise AssertionError(f"no {n} rows after {timeout} s")
@@ -99,8 +98,7 @@ def integrity(db) -> str:
 
 # ------------------------------------------------------------------ generator
 def test_generator_is_reproducible_feasible_and_flags_infeasible():
-    from ftastar.experiments.generator import (GeneratorParams, generate, generate_scenario, generator_metadata,
-                                               scenario_yaml)
+    from ftastar.experiments.generator import GeneratorParams, generate, generate_scenario, generator_metadata, scenario_yaml
     from ftastar.pipeline import prepare, run
     from ftastar.world.scenario import scenario_from_dict
 
@@ -266,7 +264,7 @@ def test_killed_dask_worker_loses_no_run(tmp_path):
         runner_children = [ch.pid for ch in psutil.Process(wa.pid).children()]
         assert runner_children  # its planning child
         os.kill(wa.pid, signal.SIGKILL)  # worker A dies in the middle of a task
-        out, err = p.communicate(timeout=240)
+        _out, err = p.communicate(timeout=240)
         c.close()
         assert p.returncode == 0, err
         got = rows(db)

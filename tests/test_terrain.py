@@ -7,6 +7,8 @@ azimuthal-equidistant projection (docs/terrain.md).
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 from scipy.interpolate import RegularGridInterpolator
@@ -253,7 +255,7 @@ def test_juan_de_fuca_plans_above_the_real_seabed(jdf):
     P = res.waypoints
     step = 0.5 * float(min(w.grid.resolution))
     pts = [P[:1]]
-    for a, b in zip(P[:-1], P[1:]):
+    for a, b in itertools.pairwise(P):
         k = max(int(np.ceil(np.linalg.norm(b - a) / step)), 1)
         pts.append(a + (b - a) * (np.arange(1, k + 1) / k)[:, None])
     S = np.vstack(pts)

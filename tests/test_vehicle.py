@@ -10,10 +10,10 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from ftastar.vehicle import (
+    AUV4DOF,
     KNOT_M_S,
     PID,
     VEHICLES,
-    AUV4DOF,
     ControllerGains,
     make_vehicle,
     polyline_distance,
@@ -114,7 +114,7 @@ def test_yaw_free_decay_matches_damping_ode(auv):
     e = np.exp(-A * t)
     np.testing.assert_allclose(x[:, 7], A * r0 * e / (A + B * r0 * (1.0 - e)), rtol=1e-5)
     # RK4 is 4th order: a 4x smaller step shrinks the error by ~4^4
-    t4, x4 = simulate_open_loop(auv, x0, np.zeros(4), duration_s=40.0, dt=0.0125)
+    _t4, x4 = simulate_open_loop(auv, x0, np.zeros(4), duration_s=40.0, dt=0.0125)
     err_fine = np.abs(x4[::4, 7] - sol.y[0]).max()
     assert err_fine < err_coarse / 100.0
     # heading is the integral of r; nothing else moves

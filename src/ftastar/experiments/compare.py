@@ -214,8 +214,8 @@ def write_figures(cells: list[Cell], out_dir: Path) -> list[Path]:
 
 
 def cmd_compare(args) -> int:
-    from ..planners import planner_names
     from ..errors import InputError
+    from ..planners import planner_names
 
     planners = args.planners or [p for p in PAPER_PLANNERS if p in planner_names()]
     known = planner_names()

@@ -101,7 +101,7 @@ class GeneratorParams(BaseModel):
 
     @model_validator(mode="after")
     def _room(self):
-        X, Y, Z = self.size
+        X, Y, _Z = self.size
         m = self.endpoint_margin_m
         if 2 * m >= min(X, Y):  # vertically the endpoints fall back to mid-depth
             raise ValueError(f"endpoint_margin_m={m} leaves no room in a {list(self.size)} m world")

@@ -94,7 +94,7 @@ def run_key(scenario_hash: str, planner: str, params: dict, seed: int, generator
 
 
 def utcnow() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 class ResultStore:

@@ -716,7 +716,7 @@ def warm_runners(n: int | None = None, imports: list[str] | None = None,
            "difficulty": {}}
     for r in runners:
         for name, params in planners or [("astar", {})]:
-            st, _ = r.request({"op": "run", "source": src, "planner": name, "params": params, "seed": 0,
+            _st, _ = r.request({"op": "run", "source": src, "planner": name, "params": params, "seed": 0,
                                "imports": imports or []}, 60.0)
         if r.alive():
             pids.append(r.proc.pid)

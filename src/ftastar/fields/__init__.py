@@ -5,4 +5,4 @@ from .safety import SafetyFieldParams, build_safety_field, dynamic_sigma
 from .traction import traction_potential
 from .weights import WeightSchedule
 
-__all__ = ["SafetyFieldParams", "build_safety_field", "dynamic_sigma", "traction_potential", "WeightSchedule"]
+__all__ = ["SafetyFieldParams", "WeightSchedule", "build_safety_field", "dynamic_sigma", "traction_potential"]

@@ -22,8 +22,8 @@ See ``docs/dubins.md`` for the derivation and how it maps onto FT-A* eq. 28-35.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Sequence
 
 import numpy as np
 from numba.extending import register_jitable
@@ -31,14 +31,14 @@ from numba.extending import register_jitable
 __all__ = [
     "WORDS",
     "DubinsPath",
-    "dubins_words",
+    "advance_array",
+    "dubins_length",
     "dubins_path",
     "dubins_shortest",
-    "dubins_length",
-    "wrap_angle",
-    "advance_array",
-    "words_normalised_array",
+    "dubins_words",
     "word_domain_boundaries",
+    "words_normalised_array",
+    "wrap_angle",
 ]
 
 TWO_PI = 2.0 * math.pi
@@ -225,7 +225,7 @@ def words_normalised_array(alpha, beta, d) -> np.ndarray:
     rx, ry = d - sa + sb, ca - cb
     lrx, lry = d + sa + sb, -ca - cb
     rlx, rly = d - sa - sb, ca + cb
-    out = np.empty((6,) + d.shape + (3,))
+    out = np.empty((6, *d.shape, 3))
 
     th = np.where(np.abs(lx) + np.abs(ly) > 1e-13, np.arctan2(ly, lx), alpha)
     out[0] = np.stack([_mod2pi_array(th - alpha), np.hypot(lx, ly), _mod2pi_array(beta - th)], -1)

@@ -39,8 +39,8 @@ environment pays a few seconds of compilation.  See ``docs/dubins.md``.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Sequence
 
 import numpy as np
 from numba import njit
@@ -50,24 +50,24 @@ from .dubins import (
     WORDS,
     DubinsPath,
     _check_rho,
-    _normalised_frame,
     _mod2pi,
+    _normalised_frame,
     _shortest_normalised,
     _words_core,
     _words_normalised,
     advance_array,
-    wrap_angle,
     word_domain_boundaries,
     words_normalised_array,
+    wrap_angle,
 )
 
 __all__ = [
     "MODELS",
     "Dubins3DPath",
-    "dubins3d_shortest",
     "altitude_case",
-    "max_curvature_and_pitch",
+    "dubins3d_shortest",
     "max_curvature_3d",
+    "max_curvature_and_pitch",
 ]
 
 MODELS = ("vana_owen", "airplane")
@@ -821,7 +821,7 @@ def _solve_airplane(q0, q1, rho, pm, case, e_max, L_h, i_h) -> Dubins3DPath:
     target = h / math.tan(pm)
     for RR in rho * (1.0 + np.concatenate([[0.0], _e_grid(e_max, per_decade=4)])):
         L_R = RR * _nb_shortest(P.alpha, P.beta, P.D / RR)
-        if L_R >= target:
+        if target <= L_R:
             break  # from here on plain words overshoot: use the radius search below
         kk = math.floor((target - L_R) / (TWO_PI * RR))
         for sgn in (1.0, -1.0):
@@ -863,7 +863,7 @@ def _solve_airplane(q0, q1, rho, pm, case, e_max, L_h, i_h) -> Dubins3DPath:
             fallback = (float(over[ii, jj]), float(R[jj]), int(ii), sgn * TWO_PI * kk)
     # No exact hit (length gaps of bounded-curvature paths): least overshoot.
     assert fallback is not None
-    S, RR, i, prefix = fallback
+    _S, RR, i, prefix = fallback
     return _build_flat_or_airplane(q0, q1, rho, pm, case, "airplane", RR, i, prefix)
 
 

@@ -2,4 +2,4 @@
 
 from .base import Limits, PlanningProblem, PlanResult, make_planner, planner_names, register
 
-__all__ = ["Limits", "PlanningProblem", "PlanResult", "make_planner", "planner_names", "register"]
+__all__ = ["Limits", "PlanResult", "PlanningProblem", "make_planner", "planner_names", "register"]

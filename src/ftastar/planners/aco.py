@@ -384,7 +384,7 @@ class _ColonyPlanner:
         nx, ny, nz = g.shape
         _, py, pz = g.padded_shape
         flat = w.blocked.reshape(-1)
-        offsets, deltas, lengths, boxmask, nbr27 = move_tables(g.padded_shape, g.resolution, 26)
+        offsets, deltas, _lengths, boxmask, nbr27 = move_tables(g.padded_shape, g.resolution, 26)
         res = g.resolution.astype(np.float64)
         sv = g.world_to_voxel(problem.start_m[None])[0]
         gv = g.world_to_voxel(problem.goal_m[None])[0]

@@ -9,8 +9,9 @@ start, goal and vehicle limits; planners are interchangeable by name through
 from __future__ import annotations
 
 import inspect
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 

@@ -125,7 +125,7 @@ if HAVE_OMPL:
             self._check = check
             self.calls = 0
 
-        def checkMotion(self, s1, s2):  # noqa: N802 (OMPL API)
+        def checkMotion(self, s1, s2):
             self.calls += 1
             return self._check(s1[0], s1[1], s1[2], s2[0], s2[1], s2[2])
 

@@ -423,7 +423,7 @@ def _warmup():
 
 
 def _grow(a, n):
-    b = np.empty((n,) + a.shape[1:], dtype=a.dtype)
+    b = np.empty((n, *a.shape[1:]), dtype=a.dtype)
     b[: len(a)] = a
     return b
 

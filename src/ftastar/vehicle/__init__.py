@@ -6,9 +6,9 @@ w positive up.  See ``docs/vehicle.md``.
 
 from .guidance import PID, ControllerGains, los_course, wrap_to_pi
 from .model import (
+    AUV4DOF,
     KNOT_M_S,
     VEHICLES,
-    AUV4DOF,
     SteadyTurn,
     VehicleLimits,
     make_vehicle,
@@ -26,12 +26,12 @@ from .simulate import (
 
 __all__ = [
     "AUV4DOF",
-    "ControllerGains",
     "KNOT_M_S",
     "PID",
+    "VEHICLES",
+    "ControllerGains",
     "SteadyTurn",
     "TrackResult",
-    "VEHICLES",
     "VehicleLimits",
     "fit_circle",
     "los_course",

@@ -39,8 +39,24 @@ from numba import njit
 
 from ..errors import InputError
 from .model import (
-    P_IZ, P_M, P_NR, P_NRD, P_NRR, P_TR_MAX, P_TU_MAX, P_TU_REV, P_TV_MAX, P_TW_MAX,
-    P_XU, P_XUD, P_XUU, P_YVD, P_ZW, P_ZWD, P_ZWW, AUV4DOF,
+    AUV4DOF,
+    P_IZ,
+    P_M,
+    P_NR,
+    P_NRD,
+    P_NRR,
+    P_TR_MAX,
+    P_TU_MAX,
+    P_TU_REV,
+    P_TV_MAX,
+    P_TW_MAX,
+    P_XU,
+    P_XUD,
+    P_XUU,
+    P_YVD,
+    P_ZW,
+    P_ZWD,
+    P_ZWW,
 )
 
 # gain-vector layout
@@ -107,7 +123,7 @@ class ControllerGains:
     @classmethod
     def for_vehicle(
         cls, vehicle: AUV4DOF, *, lookahead_m: float | None = None, speed_m_s: float | None = None, **kw
-    ) -> "ControllerGains":
+    ) -> ControllerGains:
         """Default tuning for ``vehicle``.
 
         Lookahead ``Delta = max(2 L, R_min(cruise))``: Fossen recommends 1.5-2.5

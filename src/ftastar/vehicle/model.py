@@ -41,8 +41,8 @@ import functools
 import hashlib
 import math
 import os
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Callable
 
 import numpy as np
 from numba import njit
@@ -62,7 +62,7 @@ _HERE = os.path.dirname(os.path.abspath(__file__))
 _KERNEL_SOURCES = ("model.py", "guidance.py", "simulate.py")
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _sources_hash(stats: tuple) -> bytes:
     h = hashlib.sha256()
     for name in _KERNEL_SOURCES:
@@ -89,7 +89,7 @@ def _install_cache_locators() -> None:
     try:
         from numba.core import caching
 
-        impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl")
+        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
         classes = impl._locator_classes
         bases = [b for b in (getattr(caching, "UserProvidedCacheLocator", None)
                              or getattr(caching, "_UserProvidedCacheLocator", None),
@@ -551,7 +551,7 @@ class AUV4DOF:
     def to_dict(self) -> dict:
         return asdict(self)
 
-    def with_overrides(self, **overrides) -> "AUV4DOF":
+    def with_overrides(self, **overrides) -> AUV4DOF:
         """A copy with some fields replaced; unknown keys raise :class:`~ftastar.errors.InputError`."""
         valid = {f.name for f in fields(self)}
         for key in overrides:

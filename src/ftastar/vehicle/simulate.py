@@ -13,20 +13,35 @@ corners and vertical steps are accepted.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable
 
 import numpy as np
 from numba import njit
 
 from ..errors import InputError
 from .guidance import (
-    G_BETA_COMP, G_LOOKAHEAD, G_R_LIM, G_RATE_TF, G_SLOWDOWN, G_U_D, G_U_MIN, G_W_LIM, G_WINDOW,
-    ControllerGains, cross_track_error, heading_control, heave_control, los_course, project_on_path,
+    G_BETA_COMP,
+    G_LOOKAHEAD,
+    G_R_LIM,
+    G_RATE_TF,
+    G_SLOWDOWN,
+    G_U_D,
+    G_U_MIN,
+    G_W_LIM,
+    G_WINDOW,
+    ControllerGains,
+    cross_track_error,
+    heading_control,
+    heave_control,
+    los_course,
+    project_on_path,
     segment_distance2,
-    speed_control, sway_control, wrap_to_pi,
+    speed_control,
+    sway_control,
+    wrap_to_pi,
 )
-from .model import P_TR_MAX, AUV4DOF, rk4_step, saturate_tau
+from .model import AUV4DOF, P_TR_MAX, rk4_step, saturate_tau
 
 STATUS_REACHED = 1
 STATUS_TIMEOUT = 2

@@ -408,7 +408,7 @@ def _field_trace(setup, levels=FIELD_LEVELS):
         (xs, ys, zs), F = field_samples(setup)
     except MemoryError:  # pragma: no cover - a field the world cannot afford: leave the layer out
         return None
-    if not np.any(F >= min(levels)):
+    if not np.any(min(levels) <= F):
         return None
     X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
     return go.Isosurface(
@@ -690,7 +690,7 @@ def _normalise(setup_or_sections, runs, flown) -> list[tuple]:
         for item in setup_or_sections:
             item = tuple(item)
             if len(item) == 2:
-                item = item + (None,)
+                item = (*item, None)
             if len(item) != 3:
                 raise ValueError("each section is (setup, runs) or (setup, runs, flown)")
             out.append(item)
@@ -747,6 +747,16 @@ def write_report(path, setup_or_sections, runs: dict | None = None, flown: dict 
     return out
 
 
-__all__ = ["write_report", "report_html", "scene_figure", "profile_figure", "metrics_table_html",
-           "obstacle_mesh", "voxel_surface_mesh", "field_samples", "MAX_PATH_POINTS", "FIELD_MAX_CELLS"]
+__all__ = [
+    "FIELD_MAX_CELLS",
+    "MAX_PATH_POINTS",
+    "field_samples",
+    "metrics_table_html",
+    "obstacle_mesh",
+    "profile_figure",
+    "report_html",
+    "scene_figure",
+    "voxel_surface_mesh",
+    "write_report",
+]
 

@@ -5,8 +5,8 @@ from __future__ import annotations
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
 #: One colour per planner, used by every figure.
 PLANNER_COLOURS = {
@@ -54,7 +54,7 @@ def plot_scene(world, paths: dict, start=None, goal=None, title: str = "", out_p
     for label, P in paths.items():
         P = np.asarray(P)
         if len(P):
-            ax.plot(P[:, 0], P[:, 1], P[:, 2], color=PLANNER_COLOURS.get(label, None), lw=2, label=label)
+            ax.plot(P[:, 0], P[:, 1], P[:, 2], color=PLANNER_COLOURS.get(label), lw=2, label=label)
     if start is not None:
         ax.scatter(*np.asarray(start), color="green", s=60, marker="o", label="start", depthshade=False)
     if goal is not None:

@@ -7,10 +7,10 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+import matplotlib.pyplot as plt
+import numpy as np
 
-from .scene import PLANNER_COLOURS, plot_scene  # noqa: E402
+from .scene import PLANNER_COLOURS, plot_scene
 
 
 def _time_series(runs: dict, value, ylabel: str, path, title: str = "") -> None:

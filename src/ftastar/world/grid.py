@@ -55,7 +55,7 @@ class VoxelGrid:
         object.__setattr__(self, "shape", tuple(int(n) for n in self.shape))
 
     @classmethod
-    def from_size(cls, size_m, resolution_m, origin_m=(0.0, 0.0, 0.0)) -> "VoxelGrid":
+    def from_size(cls, size_m, resolution_m, origin_m=(0.0, 0.0, 0.0)) -> VoxelGrid:
         """Grid covering a box of ``size_m`` metres at ``resolution_m``.
 
         The voxel count per axis is ``ceil(size / d)`` (sizes within 1e-9 of a

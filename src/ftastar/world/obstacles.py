@@ -9,11 +9,11 @@ field (grid blocks given as broadcast 1-D axes), so there is one geometry.
 
 from __future__ import annotations
 
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
-from typing import Iterable, Iterator, Protocol
+from typing import Protocol
 
 import numpy as np
-
 from numba import njit
 
 from .grid import VoxelGrid

@@ -14,7 +14,7 @@ import json
 import math
 from importlib import resources
 from pathlib import Path
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
@@ -90,7 +90,7 @@ class EllipsoidSpec(_Strict):
         return v
 
 
-ObstacleSpec = Annotated[Union[SphereSpec, BoxSpec, CylinderSpec, EllipsoidSpec], Field(discriminator="type")]
+ObstacleSpec = Annotated[SphereSpec | BoxSpec | CylinderSpec | EllipsoidSpec, Field(discriminator="type")]
 
 
 class TerrainSpec(_Strict):

@@ -162,7 +162,7 @@ def read_netcdf(path: Path, variable: str | None = None) -> SourceGrid:
         try:
             ds = xr.open_dataset(path, engine=engine)
             break
-        except Exception as err:  # noqa: BLE001 - report every engine's reason
+        except Exception as err:
             errors.append(f"{engine}: {err}")
     if ds is None:
         raise InputError(_F_SRC, f"cannot read {path} as netCDF ({'; '.join(errors)})")
@@ -216,7 +216,7 @@ def read_geotiff(path: Path) -> SourceGrid:
 
     try:
         src = rasterio.open(path)
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise InputError(_F_SRC, f"cannot read {path} as GeoTIFF ({err})") from None
     with src:
         T = src.transform
@@ -244,7 +244,7 @@ def read_numpy(path: Path, cell_size_m: float | None) -> SourceGrid:
     ``.npy``: a plain elevation array (row 0 south, column 0 west) with ``cell_size_m``."""
     try:
         data = np.load(path, allow_pickle=False)
-    except Exception as err:  # noqa: BLE001
+    except Exception as err:
         raise InputError(_F_SRC, f"cannot read {path}: {err}") from None
     if isinstance(data, np.ndarray):
         keys, elev = {}, data
@@ -590,7 +590,7 @@ def load_bathymetry(spec, resolution_xy, base_dir: str | None = None, src: Sourc
         if region is not None:
             fwd = Transformer.from_crs("EPSG:4326", crs, always_xy=True)
             X0, X1, Y0, Y1 = _inscribed_rect(fwd, region)
-            if not (X0 >= src.u[0] and X1 <= src.u[-1] and Y0 >= src.v[0] and Y1 <= src.v[-1]):
+            if not (src.u[0] <= X0 and src.u[-1] >= X1 and src.v[0] <= Y0 and src.v[-1] >= Y1):
                 raise InputError(_F_REGION, f"region {_fmt_region(region)} is not inside the coverage of "
                                             f"{src.name}: {_coverage(src)} in its CRS")
             src = _crop(src, X0, X1, Y0, Y1)
