@@ -1,0 +1,62 @@
+"""The CLI contract as one assertion, shared by the bad-input campaign modules.
+
+Bad input: exit 2, one line on stderr that names the field, no traceback, and no
+half-written output file.  No path: exit 3.  Vehicle failure: exit 4.
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def run_cli(args: list[str], timeout: float = 120.0, cwd: str | os.PathLike | None = None,
+            stdin: bytes | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
+    """Run ``python -m ftastar.cli.main ARGS`` in a fresh process (bytes output)."""
+    e = dict(os.environ)
+    e["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + e.get("PYTHONPATH", "")
+    e.update(env or {})
+    return subprocess.run([sys.executable, "-m", "ftastar.cli.main", *args], capture_output=True, timeout=timeout,
+                          cwd=cwd, input=stdin, env=e)
+
+
+def assert_contract(proc: subprocess.CompletedProcess, code: int = 2, names: str | None = None,
+                    out_dir: str | os.PathLike | None = None) -> str:
+    """Assert the exit code, a one-line message without traceback, and no partial files.
+
+    Parameters
+    ----------
+    proc : CompletedProcess
+        From :func:`run_cli`.
+    code : int
+        Expected exit code.
+    names : str, optional
+        A substring the message must contain (the field or option it names).
+    out_dir : path-like, optional
+        A directory in which no temporary ``*.part*`` file may be left.
+
+    Returns
+    -------
+    str
+        The message line.
+    """
+    err = proc.stderr.decode("utf-8", "replace")
+    assert proc.returncode == code, f"exit {proc.returncode} (expected {code}); stderr:\n{err[-3000:]}"
+    assert "Traceback" not in err, f"traceback on stderr:\n{err[-3000:]}"
+    if code == 2:
+        lines = [ln for ln in err.splitlines() if ln.strip() and not ln.startswith("usage:")]
+        assert len(lines) == 1, f"expected one message line, got {len(lines)}:\n{err[-3000:]}"
+        assert len(lines[0]) <= 1000, f"message of {len(lines[0])} characters"
+        if names is not None:
+            assert names in lines[0], f"message does not name {names!r}: {lines[0]}"
+        msg = lines[0]
+    else:
+        msg = err.strip().splitlines()[-1] if err.strip() else ""
+    if out_dir is not None:
+        left = [p for p in Path(out_dir).rglob("*") if ".part" in p.name]
+        assert not left, f"half-written files left: {left}"
+    return msg
