@@ -10,7 +10,7 @@ import signal
 
 from numba import njit
 
-from ftastar.planners.base import PlanResult, register
+from ftastar.planners import PlanResult, register
 
 
 @njit(cache=False)

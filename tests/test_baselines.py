@@ -5,7 +5,7 @@ import itertools
 import numpy as np
 import pytest
 
-from ftastar.planners.base import PlanningProblem, make_planner
+from ftastar.planners import PlanningProblem, make_planner
 from ftastar.world.obstacles import signed_distance_points
 from ftastar.world.scenario import scenario_from_dict
 from ftastar.world.world import build_world

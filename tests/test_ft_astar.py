@@ -8,7 +8,7 @@ from scipy.sparse.csgraph import dijkstra
 
 from conftest import grid_graph
 from ftastar.fields import SafetyFieldParams, WeightSchedule, build_safety_field, dynamic_sigma, traction_potential
-from ftastar.planners.base import Limits, PlanningProblem, make_planner
+from ftastar.planners import Limits, PlanningProblem, make_planner
 from ftastar.world.grid import VoxelGrid
 from ftastar.world.scenario import scenario_from_dict
 from ftastar.world.world import build_world

@@ -10,7 +10,7 @@ import numpy as np
 
 from .errors import InputError
 from .metrics import path_metrics
-from .planners.base import Limits, PlanningProblem, PlanResult, make_planner
+from .planners import Limits, PlanningProblem, PlanResult, make_planner
 from .world.scenario import Scenario, load_scenario
 from .world.world import World, build_world
 

@@ -17,10 +17,11 @@ from pathlib import Path
 import numpy as np
 
 from ..pipeline import jsonable, prepare, run
+from ..planners.registry import is_stochastic
 
 PAPER_SCENARIOS = ["paper-6", "paper-8", "paper-10"]
 PAPER_PLANNERS = ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "rrt", "rrt-star", "aco", "eaco"]
-STOCHASTIC = {"rrt", "rrt-star", "aco", "eaco"}
+
 
 #: The paper's Table 4 (distance m, nodes, search time s) for the side-by-side report.
 PAPER_TABLE4 = {
@@ -39,10 +40,6 @@ COLUMNS = [
     ("max_turn_angle_deg", "max turn (deg)"), ("max_curvature", "max curvature (1/m)"),
     ("max_pitch_deg", "max pitch (deg)"),
 ]
-
-
-def is_stochastic(name: str) -> bool:
-    return name in STOCHASTIC or name.startswith("ompl:")
 
 
 @dataclass

@@ -58,6 +58,7 @@ import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import InputError
+from ..planners.registry import is_builtin, is_stochastic
 from .generator import GENERATOR_VERSION, GeneratorParams, params_from_dict, source_key
 from .store import FAILED, METRICS, ResultStore, canonical_json, run_key, utcnow
 
@@ -321,19 +322,6 @@ def expand_sources(spec: SweepSpec, base: Path, where: str = "spec") -> list[Sou
             seen.add(s.source_key)
             uniq.append(s)
     return uniq
-
-
-def is_stochastic(name: str) -> bool:
-    """A planner is stochastic when its constructor takes a ``seed`` (all OMPL planners are)."""
-    import inspect
-
-    from ..planners.base import _REGISTRY, planner_names
-
-    if name.startswith("ompl:"):
-        return True
-    planner_names()  # loads every planner module
-    cls = _REGISTRY.get(name)
-    return cls is not None and "seed" in inspect.signature(cls.__init__).parameters
 
 
 def expand_runs(spec: SweepSpec, where: str = "spec", validate: bool = True) -> list[RunConfig]:
@@ -673,12 +661,9 @@ _WARM_SCENARIO = {"name": "warm-up", "world": {"size": [40, 30, 24], "obstacles"
 
 def warm_planners(runs: list[RunConfig]) -> list[tuple[str, dict]]:
     """The built-in planners of a sweep with their first parameter set (what ``warm_runners`` exercises)."""
-    from ..planners.base import _REGISTRY
-
     out, seen = [], set()
     for r in runs:
-        cls = _REGISTRY.get(r.planner)
-        if r.planner in seen or cls is None or not cls.__module__.startswith("ftastar.planners"):
+        if r.planner in seen or r.planner.startswith("ompl:") or not is_builtin(r.planner):
             continue  # never warm up unknown (e.g. test-only) planners
         seen.add(r.planner)
         out.append((r.planner, dict(r.params)))

@@ -70,7 +70,8 @@ from numba import njit
 
 from ..search.kernel import move_tables
 from ..search.kernel import segment_free as _segment_free
-from .base import PlanningProblem, PlanResult, register
+from .base import PlanningProblem, PlanResult
+from .registry import register
 from .rrt import budget_spent, check_budget, check_number, endpoints_problem, resolve_seed
 
 HEUR_SCALED = 0

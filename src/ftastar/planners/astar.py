@@ -7,7 +7,8 @@ import time
 import numpy as np
 
 from ..search import HEUR_EUCLIDEAN, HEUR_OCTILE, HEUR_ZERO, CostModel
-from .base import PlanningProblem, PlanResult, register
+from .base import PlanningProblem, PlanResult
+from .registry import register
 
 HEURISTICS = {"octile": HEUR_OCTILE, "euclidean": HEUR_EUCLIDEAN, "zero": HEUR_ZERO}
 

@@ -3,19 +3,16 @@
 As in OMPL, a planner sees the world only through its validity checking
 (``world.space``: free voxels, legal moves, free segments) and the problem's
 start, goal and vehicle limits; planners are interchangeable by name through
-:func:`make_planner`.
+:func:`ftastar.planners.registry.make_planner`.
 """
 
 from __future__ import annotations
 
-import inspect
-from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Protocol
 
 import numpy as np
 
-from ..errors import InputError
 from ..path.polyline import headings_and_pitch, polyline_length, resample_polyline
 
 SAMPLE_STEP_M = 0.5
@@ -110,50 +107,3 @@ class Planner(Protocol):
     name: str
 
     def plan(self, problem: PlanningProblem) -> PlanResult: ...
-
-
-_REGISTRY: dict[str, Callable[..., Planner]] = {}
-
-
-def register(name: str):
-    """Class decorator registering a planner factory under ``name``."""
-
-    def deco(cls):
-        _REGISTRY[name] = cls
-        cls.name = name
-        return cls
-
-    return deco
-
-
-def planner_names() -> list[str]:
-    from . import _load_all  # noqa: F401  (imports every planner module)
-
-    return sorted(_REGISTRY)
-
-
-def make_planner(name: str, **params) -> Planner:
-    """Instantiate a planner by name with keyword parameters (validated)."""
-    from . import _load_all  # noqa: F401
-
-    if name.startswith("ompl:"):
-        try:
-            from .ompl_bridge import OMPLPlanner
-        except ImportError:
-            raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
-        try:
-            return OMPLPlanner(name[5:], **params)
-        except (TypeError, ValueError) as err:
-            raise InputError(f"planner ({name})", str(err)) from None
-    if name not in _REGISTRY:
-        raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>")
-    cls = _REGISTRY[name]
-    sig = inspect.signature(cls.__init__)
-    allowed = [p for p in sig.parameters if p != "self"]
-    for k in params:
-        if k not in allowed:
-            raise InputError(f"planner.{k}", f"unknown parameter for {name!r}; allowed: {', '.join(allowed) or 'none'}")
-    try:
-        return cls(**params)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"planner ({name})", str(err)) from None

@@ -28,7 +28,8 @@ import numpy as np
 from ..fields import SafetyFieldParams, WeightSchedule, build_safety_field
 from ..search import COST_PAPER, COST_RISK, HEUR_OCTILE, CostModel
 from .astar import grid_search
-from .base import PlanningProblem, PlanResult, register
+from .base import PlanningProblem, PlanResult
+from .registry import register
 
 _FIELD_KEYS = {f for f in SafetyFieldParams.__dataclass_fields__}
 _WEIGHT_KEYS = {f for f in WeightSchedule.__dataclass_fields__}

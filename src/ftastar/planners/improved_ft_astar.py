@@ -7,8 +7,9 @@ import time
 
 from ..path.prune import prune_waypoints
 from ..path.smooth import dubins_smooth
-from .base import PlanningProblem, PlanResult, register
+from .base import PlanningProblem, PlanResult
 from .ft_astar import FTAStarPlanner, FTAStarRiskPlanner
+from .registry import register
 
 
 @register("improved-ft-astar")

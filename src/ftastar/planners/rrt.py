@@ -46,7 +46,8 @@ from numba import njit
 
 from ..search.kernel import segment_free as _segment_free
 from ..world.grid import VoxelGrid
-from .base import PlanningProblem, PlanResult, register
+from .base import PlanningProblem, PlanResult
+from .registry import register
 
 _CHUNK = 512  # iterations per compiled call between budget checks
 _ZETA3 = 4.0 * math.pi / 3.0
