@@ -54,9 +54,9 @@ def run(src: Path, res) -> dict:
     t0 = time.perf_counter()
     w = build_world(WorldSpec(resolution=tuple(res), terrain=spec), 1.0, 1.0, conservative=True)
     total = time.perf_counter() - t0
-    from ftastar.fields import SafetyFieldParams, build_safety_field
+    from ftastar.fields import Motion, SafetyFieldParams, build_safety_field
 
-    _, fst = build_safety_field(w, SafetyFieldParams(), 1.5433, 0.9, 12.7)  # px210 at cruise
+    _, fst = build_safety_field(w, SafetyFieldParams(), Motion(1.5433, 0.9, (12.7, 0.0, 0.0)))  # px210 at cruise
     return {"load_s": load_s, "world_s": total, "terrain_s": w.timings["load_s"], "field_s": fst["build_s"],
             "raster_s": w.timings["rasterize_s"] + w.timings["inflate_s"],
             "shape": w.grid.shape, "voxels": w.grid.n_voxels}

@@ -202,7 +202,7 @@ def test_bad_parameters_direct_classes():
     from ftastar.planners.aco import ACOPlanner, EACOPlanner
     from ftastar.planners.rrt import RRTPlanner, RRTStarPlanner
 
-    with pytest.raises(ValueError, match="step_m must be > 0"):
+    with pytest.raises(ValueError, match=r"planner\.step_m: must be a finite number > 0"):
         RRTPlanner(step_m=0)
     with pytest.raises(ValueError, match="radius_cap_factor"):
         RRTStarPlanner(radius_cap_factor=0)
@@ -257,9 +257,9 @@ def test_ompl_bridge_parameters():
     _ompl()
     from ftastar.planners.ompl_bridge import OMPLPlanner
 
-    with pytest.raises(ValueError, match="valid: .*RRTstar"):
+    with pytest.raises(ValueError, match=r"valid: .*RRTstar"):
         OMPLPlanner("NoSuchPlanner")
-    with pytest.raises(ValueError, match="unknown parameter 'warp_speed'.*goal_bias"):
+    with pytest.raises(ValueError, match=r"planner\.warp_speed: unknown parameter.*goal_bias"):
         OMPLPlanner("RRTstar", warp_speed=3)
     with pytest.raises(ValueError, match="max_time_s"):
         OMPLPlanner("RRTstar", max_time_s=0)

@@ -1,13 +1,22 @@
 """FT-A*: fields, weights, the risk-weighted optimal mode against Dijkstra, and the paper conditions."""
 
 import itertools
+import json
 
 import numpy as np
 import pytest
 from scipy.sparse.csgraph import dijkstra
 
 from conftest import grid_graph
-from ftastar.fields import SafetyFieldParams, WeightSchedule, build_safety_field, dynamic_sigma, traction_potential
+from ftastar.fields import (
+    Motion,
+    SafetyFieldParams,
+    WeightSchedule,
+    build_safety_field,
+    dynamic_sigma,
+    safety_field,
+    traction_potential,
+)
 from ftastar.planners import Limits, PlanningProblem, make_planner
 from ftastar.world.grid import VoxelGrid
 from ftastar.world.scenario import scenario_from_dict
@@ -24,21 +33,32 @@ def test_surface_field_is_gaussian_of_surface_distance_and_sum_combines():
     w = small_world([{"type": "box", "min": [10, 10, 5], "max": [15, 20, 15]},
                      {"type": "sphere", "center": [28, 15, 10], "radius": 4}])
     p = SafetyFieldParams(sigma_m=2.0, k_v=0, k_a=0, k_tau=0, cutoff=1e-6)
-    f, _st = build_safety_field(w, p, 0.0)
+    f, _st = build_safety_field(w, p, Motion(0.0))
     inner = VoxelGrid.interior(f)
     c = w.grid.voxel_to_world(np.argwhere(np.ones(w.grid.shape, bool)))
     d = np.stack([np.maximum(ob.signed_distance(c[:, 0], c[:, 1], c[:, 2]), 0) for ob in w.obstacles])
     expect = np.exp(-d**2 / (2 * 2.0**2)).sum(0)
     expect[expect < 1e-6] = 0  # per-obstacle cutoff
     assert np.allclose(inner.reshape(-1), expect, atol=2e-6)
-    fm, _ = build_safety_field(w, SafetyFieldParams(sigma_m=2.0, k_v=0, k_a=0, k_tau=0, combine="max"), 0.0)
+    fm, _ = build_safety_field(w, SafetyFieldParams(sigma_m=2.0, k_v=0, k_a=0, k_tau=0, combine="max"), Motion(0.0))
     assert VoxelGrid.interior(fm).max() <= 1.0 + 1e-6 and inner.max() >= VoxelGrid.interior(fm).max()
 
 
 def test_dynamic_sigma_grows_with_speed_accel_thrust():
     p = SafetyFieldParams(sigma_m=5.0, k_v=0.4, k_a=0.5, k_tau=0.01)
-    assert dynamic_sigma(p, 0, 0, 0) == 5.0
-    assert dynamic_sigma(p, 2.0, 0.2, 10.0) == pytest.approx(5.0 * (1 + 0.8 + 0.1 + 0.1))
+    assert dynamic_sigma(p, Motion(0, 0)) == 5.0
+    assert dynamic_sigma(p, Motion(2.0, 0.2, (10.0, 0, 0))) == pytest.approx(5.0 * (1 + 0.8 + 0.1 + 0.1))
+
+
+def test_eq19_adds_thrust_and_environmental_force_as_vectors():
+    """||tau + tau_E||, not |tau| + |tau_E|: a force against the thrust shrinks the field, one across it adds in quadrature."""
+    p = SafetyFieldParams(sigma_m=5.0, k_v=0.0, k_a=0.0, k_tau=0.01)
+    along = dynamic_sigma(p, Motion(1.0, 0.0, (30.0, 0, 0), (40.0, 0, 0)))
+    against = dynamic_sigma(p, Motion(1.0, 0.0, (30.0, 0, 0), (-40.0, 0, 0)))
+    across = dynamic_sigma(p, Motion(1.0, 0.0, (30.0, 0, 0), (0, 40.0, 0)))
+    assert along == pytest.approx(5.0 * (1 + 0.01 * 70))
+    assert against == pytest.approx(5.0 * (1 + 0.01 * 10))
+    assert across == pytest.approx(5.0 * (1 + 0.01 * 50))
 
 
 def test_traction_potential_is_one_at_start_zero_at_goal():
@@ -69,7 +89,8 @@ def test_risk_mode_is_optimal_for_its_cost(seed):
     s, t = free[0], free[-1]
     prob = PlanningProblem(w, w.grid.voxel_to_world(s), w.grid.voxel_to_world(t), Limits(cruise_speed_m_s=1.0))
     res = planner.plan(prob)
-    field = VoxelGrid.interior(res.stats.pop("_field")).astype(np.float64)
+    assert json.loads(json.dumps(res.stats)) == res.stats  # stats are plain JSON
+    field = VoxelGrid.interior(safety_field(w, SafetyFieldParams(), prob.motion).values).astype(np.float64)
     graph = grid_graph(VoxelGrid.interior(w.blocked).astype(bool), node_cost=field, lam=lam)
     shape = w.grid.shape
     dist = dijkstra(graph, indices=np.ravel_multi_index(s, shape))[np.ravel_multi_index(t, shape)]
@@ -82,7 +103,7 @@ def test_pruning_keeps_path_collision_free_and_never_adds_waypoints():
     w = small_world([{"type": "box", "min": [15, 0, 0], "max": [20, 22, 20]}])
     prob = PlanningProblem(w, [2, 2, 2], [38, 28, 18], Limits(cruise_speed_m_s=1.0))
     res = make_planner("ft-astar").plan(prob)
-    field = res.stats.pop("_field")
+    field = safety_field(w, SafetyFieldParams(), prob.motion).values
     keep = prune_waypoints(w, res.waypoints, field)
     P = res.waypoints[keep]
     assert len(P) < len(res.waypoints) and keep[0] == 0 and keep[-1] == len(res.waypoints) - 1

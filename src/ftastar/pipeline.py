@@ -112,7 +112,6 @@ def run(setup: Setup, planner_name: str | None = None, params: dict | None = Non
     """Plan a prepared scenario and compute the path metrics."""
     planner = planner_for(setup, planner_name, params)
     result = planner.plan(setup.problem)
-    result.stats.pop("_field", None)
     metrics = path_metrics(setup.world, result, safety_fn=reference_safety(setup))
     return result, metrics
 
@@ -122,20 +121,17 @@ def reference_safety(setup: Setup):
 
     Every planner's risk integral uses it (so the numbers compare), without a grid-sized field.
     """
-    from .fields import SafetyFieldParams
-    from .fields.safety import safety_at_points
+    from .fields import SafetyFieldParams, safety_at_points
 
-    lim = setup.limits
-    return lambda P: safety_at_points(setup.world, SafetyFieldParams(), lim.cruise_speed_m_s, lim.max_accel_m_s2,
-                                      lim.cruise_thrust_n, P)
+    motion = setup.problem.motion
+    return lambda P: safety_at_points(setup.world, SafetyFieldParams(), motion, P)
 
 
 def reference_field(setup: Setup) -> np.ndarray:
     """The default-parameter, unit-amplitude safety field on the grid (padded float32; for viewers)."""
-    from .fields import SafetyFieldParams
-    from .planners.ft_astar import safety_field_for
+    from .fields import SafetyFieldParams, safety_field
 
-    return safety_field_for(setup.problem, SafetyFieldParams())[0]
+    return safety_field(setup.world, SafetyFieldParams(), setup.problem.motion).values
 
 
 def jsonable(obj):

@@ -13,7 +13,9 @@ distance transform of a voxel map, or the terrain's distance)::
 with ``A = b / (2 pi sx sy sz)`` the value at the surface (and inside).  The
 literal *centre* form of eq. 18 is kept as ``form="centre"``.  Eq. 19 grows the
 radius of influence with the vehicle's motion:
-``sigma' = sigma (1 + k_v |v| + k_a |dv/dt| + k_tau |tau + tau_E|)``.
+``sigma' = sigma (1 + k_v |v| + k_a |dv/dt| + k_tau ||tau + tau_E||)``, with the
+propulsion force ``tau`` and the environmental force ``tau_E`` as vectors
+(:class:`Motion`).
 
 Obstacle contributions are summed (superposition of potentials, as in the
 driving-safety-field literature the paper builds on, ref. [29]); ``combine="max"``
@@ -47,9 +49,7 @@ class SafetyFieldParams:
     k_a : float
         Growth per unit acceleration (s^2/m).
     k_tau : float
-        Growth per newton of thrust plus environmental force (1/N).
-    env_force_n : float
-        Magnitude of the environmental force tau_E (N), e.g. from a current.
+        Growth per newton of ``||tau + tau_E||`` (1/N).
     amplitude : float
         A = b / (2 pi sx sy sz): the potential at an obstacle surface (dimensionless).
     form : {"surface", "centre"}
@@ -62,7 +62,6 @@ class SafetyFieldParams:
     k_v: float = 0.4
     k_a: float = 0.5
     k_tau: float = 0.005
-    env_force_n: float = 0.0
     amplitude: float = 1.0
     form: str = "surface"
     combine: str = "sum"
@@ -71,7 +70,7 @@ class SafetyFieldParams:
     def __post_init__(self):
         if self.sigma_m <= 0:
             raise ValueError(f"sigma_m must be > 0 (got {self.sigma_m})")
-        for k in ("k_v", "k_a", "k_tau", "env_force_n", "amplitude"):
+        for k in ("k_v", "k_a", "k_tau", "amplitude"):
             if getattr(self, k) < 0:
                 raise ValueError(f"{k} must be >= 0 (got {getattr(self, k)})")
         if self.form not in ("surface", "centre"):
@@ -82,10 +81,48 @@ class SafetyFieldParams:
             raise ValueError(f"cutoff must be in (0, 1) (got {self.cutoff})")
 
 
-def dynamic_sigma(params: SafetyFieldParams, speed_m_s: float, accel_m_s2: float, thrust_n: float) -> float:
-    """Eq. 19: the radius of influence grown by speed, acceleration and thrust (metres)."""
-    return params.sigma_m * (1.0 + params.k_v * abs(speed_m_s) + params.k_a * abs(accel_m_s2)
-                             + params.k_tau * (abs(thrust_n) + params.env_force_n))
+@dataclass(frozen=True)
+class Motion:
+    """The planned motion that widens the safety field (eq. 19's v, dv/dt, tau, tau_E).
+
+    Attributes
+    ----------
+    speed_m_s : float
+        Planned speed |v| (m/s).
+    accel_m_s2 : float
+        The vehicle's acceleration capability |dv/dt| (m/s^2), docs/decisions.md D7.
+    thrust_n : tuple of 3 floats
+        Propulsion force tau in the world frame (N): the surge thrust that holds the
+        planned speed, along the planned direction of travel.
+    env_force_n : tuple of 3 floats
+        Environmental force tau_E in the world frame (N), e.g. a current's drag; zero
+        without one.
+    """
+
+    speed_m_s: float
+    accel_m_s2: float = 0.0
+    thrust_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    env_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    def __post_init__(self) -> None:
+        for k in ("thrust_n", "env_force_n"):
+            v = tuple(float(x) for x in np.broadcast_to(np.asarray(getattr(self, k), dtype=np.float64), (3,)))
+            if not all(math.isfinite(x) for x in v):
+                raise ValueError(f"{k} must be a finite 3-vector (N); got {v}")
+            object.__setattr__(self, k, v)
+        object.__setattr__(self, "speed_m_s", float(self.speed_m_s))
+        object.__setattr__(self, "accel_m_s2", float(self.accel_m_s2))
+
+    @property
+    def force_norm_n(self) -> float:
+        """``||tau + tau_E||`` (N)."""
+        return float(np.linalg.norm(np.add(self.thrust_n, self.env_force_n)))
+
+
+def dynamic_sigma(params: SafetyFieldParams, motion: Motion) -> float:
+    """Eq. 19: the radius of influence grown by speed, acceleration and force (metres)."""
+    return params.sigma_m * (1.0 + params.k_v * abs(motion.speed_m_s) + params.k_a * abs(motion.accel_m_s2)
+                             + params.k_tau * motion.force_norm_n)
 
 
 def cutoff_distance(params: SafetyFieldParams, sigma_eff_m: float) -> float:
@@ -99,8 +136,7 @@ def gaussian(d_m, sigma_m: float, amplitude: float) -> np.ndarray:
     return amplitude * np.exp(-(d * d) / (2.0 * sigma_m * sigma_m))
 
 
-def build_safety_field(world, params: SafetyFieldParams, speed_m_s: float, accel_m_s2: float = 0.0,
-                       thrust_n: float = 0.0) -> tuple[np.ndarray, dict]:
+def build_safety_field(world, params: SafetyFieldParams, motion: Motion) -> tuple[np.ndarray, dict]:
     """The safety potential on the padded grid (float32) and build statistics.
 
     Only voxels within the cutoff distance of an obstacle are evaluated, block by
@@ -109,7 +145,7 @@ def build_safety_field(world, params: SafetyFieldParams, speed_m_s: float, accel
     """
     t0 = time.perf_counter()
     grid: VoxelGrid = world.grid
-    sigma = dynamic_sigma(params, speed_m_s, accel_m_s2, thrust_n)
+    sigma = dynamic_sigma(params, motion)
     dcut = cutoff_distance(params, sigma)
     A = params.amplitude
     floor = np.float32(params.cutoff * A)
@@ -153,8 +189,7 @@ def build_safety_field(world, params: SafetyFieldParams, speed_m_s: float, accel
     return field, stats
 
 
-def safety_at_points(world, params: SafetyFieldParams, speed_m_s: float, accel_m_s2: float, thrust_n: float,
-                     points_m) -> np.ndarray:
+def safety_at_points(world, params: SafetyFieldParams, motion: Motion, points_m) -> np.ndarray:
     """The same field evaluated exactly at arbitrary points (no grid), for metrics.
 
     Uses the primitives' and terrain's signed distances and, for voxel maps, the
@@ -162,7 +197,7 @@ def safety_at_points(world, params: SafetyFieldParams, speed_m_s: float, accel_m
     allocates nothing of the grid's size.
     """
     P = np.atleast_2d(np.asarray(points_m, dtype=np.float64))
-    sigma = dynamic_sigma(params, speed_m_s, accel_m_s2, thrust_n)
+    sigma = dynamic_sigma(params, motion)
     A = params.amplitude
     out = np.zeros(len(P))
     sources = list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
@@ -176,3 +211,60 @@ def safety_at_points(world, params: SafetyFieldParams, speed_m_s: float, accel_m
         e[e < params.cutoff * A] = 0.0
         out = out + e if params.combine == "sum" else np.maximum(out, e)
     return out
+
+
+@dataclass(frozen=True)
+class SafetyField:
+    """A unit-amplitude safety field on a world's padded grid, and how it was built.
+
+    Attributes
+    ----------
+    values : ndarray, float32, the grid's padded shape
+        E / A: 1 at an obstacle surface (and inside), falling with the distance.
+        Every planner scales it by its own amplitude (sum and max are linear in A).
+    params : SafetyFieldParams
+        The parameters (amplitude 1).
+    motion : Motion
+    sigma_eff_m, cutoff_m : float
+        sigma' of eq. 19 and the distance beyond which the field is zero (metres).
+    build_s : float
+        Seconds the build took (charged to every planner that uses the field, cached or not).
+    stats : dict
+        Evaluated and non-zero voxel counts, bytes.
+    """
+
+    values: np.ndarray
+    params: SafetyFieldParams
+    motion: Motion
+    sigma_eff_m: float
+    cutoff_m: float
+    build_s: float
+    stats: dict
+
+    def at(self, world, points_m) -> np.ndarray:
+        """The field's value in the voxel of each point (outside the world: the padding's 0)."""
+        g = world.grid
+        return self.values.reshape(-1)[g.padded_flat_index(g.world_to_voxel(np.atleast_2d(points_m)))]
+
+
+def safety_field(world, params: SafetyFieldParams, motion: Motion) -> SafetyField:
+    """The unit-amplitude safety field of ``world`` for ``motion``, from the world's cache.
+
+    The world keeps the last field it built (``world.caches.safety_field``): a second
+    request with the same parameters and motion costs nothing; another one replaces it
+    (a field is 4 bytes a voxel).  ``params.amplitude`` must be 1: amplitudes are the
+    planners' scale factors, not part of the field.
+    """
+    from dataclasses import replace
+
+    if params.amplitude != 1.0:
+        params = replace(params, amplitude=1.0)
+    cached = world.caches.safety_field
+    if isinstance(cached, SafetyField) and cached.params == params and cached.motion == motion:
+        return cached
+    world.caches.safety_field = None  # free the old one before building the new one
+    values, st = build_safety_field(world, params, motion)
+    f = SafetyField(values, params, motion, st["sigma_eff_m"], st["cutoff_m"], st["build_s"],
+                    {k: v for k, v in st.items() if k not in ("sigma_eff_m", "cutoff_m", "build_s")})
+    world.caches.safety_field = f
+    return f

@@ -64,6 +64,7 @@ from __future__ import annotations
 
 import math
 import time
+from dataclasses import replace
 
 import numpy as np
 from numba import njit
@@ -71,8 +72,9 @@ from numba import njit
 from ..search.kernel import move_tables
 from ..search.kernel import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
+from .common import MAX_TIME, SEED, BudgetedPlanner, budget_spent, max_iterations, resolve_seed
+from .params import Param, ParamSet
 from .registry import register
-from .rrt import budget_spent, check_budget, check_number, endpoints_problem, resolve_seed
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1
@@ -358,28 +360,26 @@ def _history(its, lens, k=12):
     return [{"iteration": int(its[i]), "length_m": round(float(lens[i]), 3)} for i in sel]
 
 
-class _ColonyPlanner:
+_COLONY_PARAMS = ParamSet(
+    Param("n_ants", "int", 30, "ants per iteration", lo=1),
+    max_iterations(100, "colony iterations"),
+    replace(MAX_TIME, default=60.0),
+    Param("alpha", "float", 1.0, "pheromone exponent", lo=0.0),
+    Param("beta", "float", 2.0, "heuristic exponent", lo=0.0),
+    Param("rho", "float", 0.5, "evaporation rate", lo=0.0, hi=1.0, lo_open=True),
+    Param("q", "float", 1.0, "deposit constant (an ant of length L deposits q / L per voxel)", lo=0.0, lo_open=True),
+    Param("max_steps", "int", None, "moves per ant; null = 4 x Chebyshev start-goal voxel distance + 200", lo=1,
+          optional=True),
+    Param("heuristic", "str", "scaled", "inverse = 1/d_jG; scaled = (d_iG/d_jG)^(d_iG/l) (module docs)",
+          choices=("scaled", "inverse")),
+    SEED,
+)
+
+
+class _ColonyPlanner(BudgetedPlanner):
     enhanced = False
 
-    def _validate(self, n_ants, max_iterations, max_time_s, alpha, beta, rho, q, max_steps, heuristic, seed):
-        self.n_ants = check_number("n_ants", n_ants, lo=1, integer=True, what="ants per iteration")
-        self.max_iterations, self.max_time_s = check_budget(max_iterations, max_time_s, "colony iterations")
-        self.alpha = check_number("alpha", alpha, lo=0, what="pheromone exponent")
-        self.beta = check_number("beta", beta, lo=0, what="heuristic exponent")
-        self.rho = check_number("rho", rho, lo=0, hi=1, lo_open=True, what="evaporation rate in (0, 1]")
-        self.q = check_number("q", q, lo=0, lo_open=True, what="deposit constant")
-        self.max_steps = check_number("max_steps", max_steps, lo=1, integer=True, allow_none=True,
-                                      what="moves per ant; None = 4 x Chebyshev start-goal voxel distance + 200")
-        if heuristic not in HEURISTICS:
-            raise ValueError(f"heuristic must be one of {', '.join(HEURISTICS)}; got {heuristic!r}")
-        self.heuristic = heuristic
-        self.seed = check_number("seed", seed, lo=0, integer=True, allow_none=True, what="non-negative integer")
-
-    def plan(self, problem: PlanningProblem) -> PlanResult:
-        t0 = time.perf_counter()
-        bad = endpoints_problem(problem, self.name, t0)
-        if bad is not None:
-            return bad
+    def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
         w = problem.world
         g = w.grid
         nx, ny, nz = g.shape
@@ -548,71 +548,34 @@ class _ColonyPlanner:
 class ACOPlanner(_ColonyPlanner):
     """Classic Ant System (Dorigo, Maniezzo & Colorni 1996) on the voxel graph.
 
-    Parameters
-    ----------
-    n_ants : int
-        Ants per iteration.
-    max_iterations, max_time_s : int, float, optional
-        Budget (at least one).
-    alpha, beta : float
-        Pheromone and heuristic exponents.
-    rho : float
-        Evaporation rate in (0, 1].
-    q : float
-        Deposit constant (an ant of length L deposits q / L per voxel).
-    max_steps : int, optional
-        Moves per ant; None = 4 x Chebyshev start-goal voxel distance + 200.
-    heuristic : {"scaled", "inverse"}
-        ``inverse`` = 1/d_jG; ``scaled`` = (d_iG/d_jG)^(d_iG/l) (see module docs).
-    seed : int, optional
-        Overrides ``problem.seed``.
+    Parameters: :attr:`params` (``--help-params``): ants, budget, pheromone and
+    heuristic exponents, evaporation, deposit, steps per ant, heuristic form, seed.
     """
 
     name = "aco"
     enhanced = False
-
-    def __init__(self, n_ants: int = 30, max_iterations: int | None = 100, max_time_s: float | None = 60.0,
-                 alpha: float = 1.0, beta: float = 2.0, rho: float = 0.5, q: float = 1.0,
-                 max_steps: int | None = None, heuristic: str = "scaled", seed: int | None = None):
-        self._validate(n_ants, max_iterations, max_time_s, alpha, beta, rho, q, max_steps, heuristic, seed)
+    params = _COLONY_PARAMS
 
 
 @register("eaco")
 class EACOPlanner(_ColonyPlanner):
     """Enhanced ACO: MAX-MIN pheromone, ACS exploitation rule, backtracking, line-of-sight pruning.
 
-    Parameters (besides those of :class:`ACOPlanner`)
-    ----------
-    q0 : float
-        ACS exploitation probability in [0, 1).
-    p_best : float
-        MMAS probability that a converged colony rebuilds the best path (sets tau_min).
-    global_best_period : int
-        Every this many iterations the global-best path deposits instead of the iteration-best.
-    backtrack : bool
-        Ants in dead ends step back instead of dying.
-    prune : bool
-        Line-of-sight pruning of the best paths.
+    Parameters: those of :class:`ACOPlanner` (evaporation 0.1 by default) and the
+    enhancements' (:attr:`params`).
     """
 
     name = "eaco"
     enhanced = True
-
-    def __init__(self, n_ants: int = 30, max_iterations: int | None = 100, max_time_s: float | None = 60.0,
-                 alpha: float = 1.0, beta: float = 2.0, rho: float = 0.1, q: float = 1.0,
-                 max_steps: int | None = None, heuristic: str = "scaled", seed: int | None = None,
-                 q0: float = 0.3, p_best: float = 0.05, global_best_period: int = 5,
-                 backtrack: bool = True, prune: bool = True):
-        self._validate(n_ants, max_iterations, max_time_s, alpha, beta, rho, q, max_steps, heuristic, seed)
-        self.q0 = check_number("q0", q0, lo=0, hi=1, hi_open=True, what="exploitation probability")
-        self.p_best = check_number("p_best", p_best, lo=0, hi=1, lo_open=True, hi_open=True, what="probability")
-        self.global_best_period = check_number("global_best_period", global_best_period, lo=1, integer=True,
-                                               what="iterations")
-        for k, v in (("backtrack", backtrack), ("prune", prune)):
-            if not isinstance(v, bool):
-                raise ValueError(f"{k} must be True or False; got {v!r}")
-        self.backtrack = backtrack
-        self.prune = prune
+    params = _COLONY_PARAMS.extend(
+        Param("rho", "float", 0.1, "evaporation rate", lo=0.0, hi=1.0, lo_open=True),
+        Param("q0", "float", 0.3, "ACS exploitation probability", lo=0.0, hi=1.0, hi_open=True),
+        Param("p_best", "float", 0.05, "MMAS probability that a converged colony rebuilds the best path (tau_min)",
+              lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+        Param("global_best_period", "int", 5, "every this many iterations the global best deposits", lo=1),
+        Param("backtrack", "bool", True, "ants in dead ends step back instead of dying"),
+        Param("prune", "bool", True, "line-of-sight pruning of the best paths"),
+    )
 
     def _tau_min(self, tau_max: float, n_decisions: int) -> float:
         """tau_min of Stuetzle & Hoos (2000) with avg = 13 choices (half of the 26 moves)."""

@@ -8,6 +8,7 @@ import numpy as np
 
 from ..search import HEUR_EUCLIDEAN, HEUR_OCTILE, HEUR_ZERO, CostModel
 from .base import PlanningProblem, PlanResult
+from .params import MAX_EXPANSIONS, Configurable, Param, ParamSet
 from .registry import register
 
 HEURISTICS = {"octile": HEUR_OCTILE, "euclidean": HEUR_EUCLIDEAN, "zero": HEUR_ZERO}
@@ -56,35 +57,24 @@ def _space_with(world, connectivity):
 
 
 @register("astar")
-class AStarPlanner:
-    """Shortest grid path under the no-corner-cutting move rule.
+class AStarPlanner(Configurable):
+    """Shortest grid path under the no-corner-cutting move rule (paper §3.1).
 
-    Parameters
-    ----------
-    connectivity : {26, 18, 6}
-    heuristic : {"octile", "euclidean", "zero"}
-        ``octile`` is the exact obstacle-free grid distance (admissible, consistent);
-        ``zero`` turns A* into Dijkstra.
-    heuristic_weight : float
-        Weighted A* factor (>= 1); the path is at most this factor longer than optimal.
-    max_expansions : int, optional
-        Give up (status ``"limit"``) after this many expansions.
+    Parameters are declared in :attr:`params` (``ftastar plan --planner astar --help-params``):
+    ``connectivity`` (26, 18 or 6), ``heuristic`` (``octile``, the exact obstacle-free
+    grid distance, admissible and consistent; ``euclidean``; ``zero`` turns A* into
+    Dijkstra), ``heuristic_weight`` (weighted-A* factor; the path is at most this factor
+    longer than optimal) and ``max_expansions``.
     """
 
     name = "astar"
-
-    def __init__(self, connectivity: int = 26, heuristic: str = "octile", heuristic_weight: float = 1.0,
-                 max_expansions: int | None = None):
-        if connectivity not in (6, 18, 26):
-            raise ValueError(f"connectivity must be 6, 18 or 26 (got {connectivity})")
-        if heuristic not in HEURISTICS:
-            raise ValueError(f"heuristic must be one of {', '.join(HEURISTICS)} (got {heuristic!r})")
-        if not heuristic_weight >= 1.0:
-            raise ValueError(f"heuristic_weight must be >= 1 (got {heuristic_weight})")
-        self.connectivity = connectivity
-        self.heuristic = heuristic
-        self.heuristic_weight = float(heuristic_weight)
-        self.max_expansions = max_expansions
+    params = ParamSet(
+        Param("connectivity", "int", 26, "moves: 26 (faces, edges, corners), 18 or 6 (faces)", choices=(6, 18, 26)),
+        Param("heuristic", "str", "octile", "octile = exact free-space grid distance; zero = Dijkstra",
+              choices=tuple(HEURISTICS)),
+        Param("heuristic_weight", "float", 1.0, "weighted-A* factor epsilon (cost <= epsilon x optimal)", lo=1.0),
+        MAX_EXPANSIONS,
+    )
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
         cost = CostModel(heuristic=HEURISTICS[self.heuristic], heuristic_weight=self.heuristic_weight)

@@ -13,6 +13,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from ..fields.safety import Motion
 from ..path.polyline import headings_and_pitch, polyline_length, resample_polyline
 
 SAMPLE_STEP_M = 0.5
@@ -31,6 +32,8 @@ class Limits:
     cruise_thrust_n: float = 10.0  # propulsion force at the planned steady motion (eq. 19's |tau|)
     #: slower alternatives (speed m/s, turning radius m, max pitch rad), tighter turns and steeper climbs
     slow_profiles: tuple = ()
+    #: environmental force tau_E on the vehicle in the world frame (N), eq. 19; zero without a current
+    env_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
 
 
 @dataclass
@@ -47,6 +50,16 @@ class PlanningProblem:
     def __post_init__(self):
         self.start_m = np.asarray(self.start_m, dtype=np.float64)
         self.goal_m = np.asarray(self.goal_m, dtype=np.float64)
+
+    @property
+    def motion(self) -> Motion:
+        """The planned motion of eq. 19: cruise speed, the acceleration capability, and the
+        surge thrust that holds cruise along the start-to-goal direction (docs/decisions.md D7, D17)."""
+        lim = self.limits
+        d = self.goal_m - self.start_m
+        n = float(np.linalg.norm(d))
+        u = d / n if n > 0 else np.array([1.0, 0.0, 0.0])
+        return Motion(lim.cruise_speed_m_s, lim.max_accel_m_s2, tuple(lim.cruise_thrust_n * u), lim.env_force_n)
 
 
 @dataclass

@@ -21,155 +21,143 @@ Two cost models share the one compiled kernel (:mod:`ftastar.search.kernel`):
 from __future__ import annotations
 
 import time
-from dataclasses import asdict
+from dataclasses import asdict, fields, replace
+from typing import Any
 
 import numpy as np
 
-from ..fields import SafetyFieldParams, WeightSchedule, build_safety_field
+from ..errors import InputError
+from ..fields import SafetyField, SafetyFieldParams, WeightSchedule, safety_field
 from ..search import COST_PAPER, COST_RISK, HEUR_OCTILE, CostModel
 from .astar import grid_search
 from .base import PlanningProblem, PlanResult
+from .params import MAX_EXPANSIONS, Configurable, Param, ParamSet
 from .registry import register
 
-_FIELD_KEYS = {f for f in SafetyFieldParams.__dataclass_fields__}
-_WEIGHT_KEYS = {f for f in WeightSchedule.__dataclass_fields__}
+#: the safety-field parameters a planner's ``field`` mapping may set (eq. 18-19; the
+#: amplitude is the planner's own ``amplitude``, not part of the field)
+FIELD_PARAMS = ParamSet(
+    Param("sigma_m", "float", SafetyFieldParams.sigma_m, "initial radius of influence sigma of eq. 19, metres",
+          lo=0.0, lo_open=True),
+    Param("k_v", "float", SafetyFieldParams.k_v, "growth of sigma per unit speed, s/m", lo=0.0),
+    Param("k_a", "float", SafetyFieldParams.k_a, "growth per unit acceleration, s^2/m", lo=0.0),
+    Param("k_tau", "float", SafetyFieldParams.k_tau, "growth per newton of ||tau + tau_E||, 1/N", lo=0.0),
+    Param("form", "str", SafetyFieldParams.form, "surface: Gaussian of the distance to the surface; centre: eq. 18",
+          choices=("surface", "centre")),
+    Param("combine", "str", SafetyFieldParams.combine, "how obstacles' fields add up", choices=("sum", "max")),
+    Param("cutoff", "float", SafetyFieldParams.cutoff, "relative value below which the field is zero",
+          lo=0.0, hi=1.0, lo_open=True, hi_open=True),
+)
+
+#: the alpha/beta schedule of eq. 24-26 (``weights`` mapping)
+WEIGHT_PARAMS = ParamSet(*(
+    Param(f.name, "float", f.default, doc, lo=0.0)
+    for f, doc in zip(fields(WeightSchedule), (
+        "potential weight alpha near the goal / in dense water",
+        "potential weight alpha far from the goal",
+        "omega where alpha starts to change",
+        "omega where alpha reaches alpha_i",
+        "distance weight beta near the goal",
+        "distance weight beta far from the goal",
+        "omega where beta starts to change",
+        "omega where beta reaches beta_u",
+    ))
+))
+
+FIELD = Param("field", "mapping", {}, "safety-field overrides (eq. 18-19)", keys=FIELD_PARAMS)
+WEIGHTS = Param("weights", "mapping", {}, "alpha/beta schedule overrides (eq. 25-26)", keys=WEIGHT_PARAMS)
+AMPLITUDE = Param("amplitude", "float", 10.0, "potential A at an obstacle surface (eq. 18's b / (2 pi sx sy sz))",
+                  lo=0.0, lo_open=True)
+W_POT = Param("w_pot", "float", 1.0, "weight of the node potential in G (eq. 20: 1)", lo=0.0)
+W_DIST = Param("w_dist", "float", 0.0, "weight of the step length in G, per metre (eq. 20: 0)", lo=0.0)
+LAM = Param("lam", "float", 4.0, "risk weight lambda: a metre at an obstacle surface costs 1 + lam metres", lo=0.0)
+RISK_HEURISTIC_WEIGHT = Param("heuristic_weight", "float", 1.0,
+                              "weighted-A* epsilon (cost <= epsilon x the risk-weighted optimum)", lo=1.0)
 
 
-def safety_field_for(problem: PlanningProblem, params: SafetyFieldParams) -> tuple[np.ndarray, dict, float]:
-    """The safety field of a problem's world for the vehicle's motion (cached on the world).
-
-    The field is built with amplitude 1; every amplitude is a scale factor of it
-    (sum and max are both linear in A), so one field serves all planners and the
-    metrics.  Returns (field, stats, build seconds).  The build time is returned
-    even when the field comes from the cache, so every planner's total time
-    honestly includes the field it needs.
-    """
-    from dataclasses import replace
-
-    params = replace(params, amplitude=1.0)  # planners scale the unit field themselves
-    lim = problem.limits
-    key = (params, lim.cruise_speed_m_s, lim.max_accel_m_s2, lim.cruise_thrust_n)
-    cache = problem.world.__dict__.setdefault("_field_cache", {})
-    if key in cache:
-        f, st = cache[key]
-        return f, st, st["build_s"]
-    cache.clear()  # one field per world at a time: it is 4 bytes a voxel
-    # eq. 19 with the planned motion: cruise speed, the vehicle's acceleration capability
-    # and the propulsion force that holds cruise speed against drag
-    f, st = build_safety_field(problem.world, params, lim.cruise_speed_m_s, lim.max_accel_m_s2, lim.cruise_thrust_n)
-    cache[key] = (f, st)
-    problem.world._safety_field = f
-    return f, st, st["build_s"]
+def field_params_from(mapping: dict[str, Any]) -> SafetyFieldParams:
+    """SafetyFieldParams from a validated ``field`` mapping (amplitude 1: planners scale it)."""
+    return SafetyFieldParams(**FIELD_PARAMS.validate(mapping, "planner.field"))
 
 
-def _split(params: dict, allowed: set, what: str) -> dict:
-    bad = set(params) - allowed
-    if bad:
-        raise ValueError(f"unknown {what} parameter(s) {sorted(bad)}; allowed: {sorted(allowed)}")
-    return params
+def problem_field(problem: PlanningProblem, params: SafetyFieldParams) -> SafetyField:
+    """The problem's world's unit safety field for the problem's planned motion (cached by the world)."""
+    return safety_field(problem.world, params, problem.motion)
 
 
-def _field_at(field: np.ndarray, problem: PlanningProblem, p_m) -> float:
-    g = problem.world.grid
-    return float(field.reshape(-1)[g.padded_flat_index(g.world_to_voxel(np.asarray(p_m)[None]))[0]])
+def field_stats(f: SafetyField) -> dict[str, Any]:
+    """The field numbers every FT planner reports (JSON-able)."""
+    return {"field_build_s": f.build_s, "sigma_eff_m": f.sigma_eff_m, "field_cutoff_m": f.cutoff_m,
+            "field": {k: v for k, v in asdict(f.params).items() if k != "amplitude"}}
 
 
 @register("ft-astar")
-class FTAStarPlanner:
+class FTAStarPlanner(Configurable):
     """Paper-faithful FT-A* (eq. 20-26).
 
-    Parameters
-    ----------
-    w_pot : float
-        Weight of the node potential in G (eq. 20: 1).
-    w_dist : float
-        Weight of the step length in G (eq. 20: 0; >0 makes G a path cost again).
-    amplitude : float
-        Potential at an obstacle surface, A = b / (2 pi sx sy sz) of eq. 18.  The
-        paper leaves b free; 10 makes one voxel at an obstacle surface cost as much
-        as ten metres of progress towards the goal (docs/decisions.md).
-    field : dict
-        :class:`~ftastar.fields.SafetyFieldParams` overrides (sigma_m, k_v, ...).
-    weights : dict
-        :class:`~ftastar.fields.WeightSchedule` overrides (alpha_0, beta_u, ...).
-    max_expansions : int, optional
+    ``G(v) = G(u) + w_pot A E(v) + w_dist |uv|`` (eq. 20: ``w_pot = 1, w_dist = 0``) and
+    ``H = alpha(omega) A (E(v) + E(goal)) / 2 + beta(omega) |v - goal|`` (eq. 23-26),
+    E the unit safety field.  ``amplitude`` A = 10 makes one voxel at an obstacle
+    surface cost as much as ten metres of progress towards the goal (docs/decisions.md
+    D9).  Parameters: :attr:`params` (``--help-params``).
     """
 
     name = "ft-astar"
+    params = ParamSet(W_POT, W_DIST, AMPLITUDE, FIELD, WEIGHTS, MAX_EXPANSIONS)
 
-    def __init__(self, w_pot: float = 1.0, w_dist: float = 0.0, amplitude: float = 10.0, field: dict | None = None,
-                 weights: dict | None = None, max_expansions: int | None = None):
-        if w_pot < 0 or w_dist < 0:
-            raise ValueError(f"w_pot and w_dist must be >= 0 (got {w_pot}, {w_dist})")
-        if not amplitude > 0:
-            raise ValueError(f"amplitude must be > 0 (got {amplitude})")
-        self.amplitude = float(amplitude)
-        self.w_pot = float(w_pot)
-        self.w_dist = float(w_dist)
-        self.field_params = SafetyFieldParams(**_split(dict(field or {}), _FIELD_KEYS, "field"))
-        self.weights = WeightSchedule(**_split(dict(weights or {}), _WEIGHT_KEYS, "weights"))
-        self.max_expansions = max_expansions
+    def check(self) -> None:
+        self.field_params = field_params_from(self.field)
+        try:
+            self.schedule = WeightSchedule(**WEIGHT_PARAMS.validate(self.weights, "planner.weights"))
+        except InputError:
+            raise
+        except ValueError as err:
+            raise InputError("planner.weights", str(err)) from None
 
     def search(self, problem: PlanningProblem, name: str | None = None) -> PlanResult:
+        """The grid search alone (the improved FT-A* post-processes its result)."""
         t_call = time.perf_counter()
-        field, fstats, f_s = safety_field_for(problem, self.field_params)
-        t0 = t_call - (f_s - (time.perf_counter() - t_call))  # charge the field's build time (cached or not)
+        f = problem_field(problem, self.field_params)
+        t0 = t_call - (f.build_s - (time.perf_counter() - t_call))  # charge the field's build time, cached or not
         d_max = float(np.linalg.norm(problem.goal_m - problem.start_m))
         A = self.amplitude
-        w = self.weights
-        from dataclasses import replace
-
+        w = self.schedule
         scaled = replace(w, alpha_0=w.alpha_0 * A, alpha_i=w.alpha_i * A)  # alpha multiplies E = A * E_unit
-        params = scaled.kernel_params(self.w_pot * A, self.w_dist, d_max, _field_at(field, problem, problem.goal_m))
-        cost = CostModel(mode=COST_PAPER, node_cost=field, params=params)
-        stats = {"field_build_s": f_s, "sigma_eff_m": fstats["sigma_eff_m"], "field_cutoff_m": fstats["cutoff_m"],
-                 "field": asdict(self.field_params), "weights": asdict(self.weights),
-                 "w_pot": self.w_pot, "w_dist": self.w_dist, "amplitude": A}
-        res = grid_search(problem, cost, name or self.name, self.max_expansions, t_start=t0, stats=stats)
-        res.stats["_field"] = field
-        return res
+        params = scaled.kernel_params(self.w_pot * A, self.w_dist, d_max, float(f.at(problem.world, problem.goal_m)[0]))
+        cost = CostModel(mode=COST_PAPER, node_cost=f.values, params=params)
+        stats = field_stats(f) | {"weights": asdict(self.schedule), "w_pot": self.w_pot, "w_dist": self.w_dist,
+                                  "amplitude": A}
+        return grid_search(problem, cost, name or self.name, self.max_expansions, t_start=t0, stats=stats)
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
         return self.search(problem)
 
 
 @register("ft-astar-risk")
-class FTAStarRiskPlanner:
-    """Risk-weighted optimal FT-A*: edge cost ``length * (1 + lam * E)``.
+class FTAStarRiskPlanner(Configurable):
+    """Risk-weighted optimal FT-A*: edge cost ``|uv| (1 + lam (E(u) + E(v)) / 2)``.
 
-    Parameters
-    ----------
-    lam : float
-        Risk weight lambda (>= 0) on the unit-amplitude field; 0 gives plain A*.
-        A metre next to an obstacle surface costs ``1 + lam`` metres.
-    heuristic_weight : float
-        Weighted-A* epsilon >= 1 (cost at most epsilon times the optimum).
-    field : dict
-        Safety field overrides.
-    max_expansions : int, optional
+    E is the unit safety field; with the exact free-space distance as heuristic the
+    search is admissible and consistent, so the path is optimal for its cost
+    (``heuristic_weight`` = epsilon > 1 trades that, bounded by epsilon, for speed).
+    Parameters: :attr:`params` (``--help-params``).
     """
 
     name = "ft-astar-risk"
+    params = ParamSet(LAM, RISK_HEURISTIC_WEIGHT, FIELD, MAX_EXPANSIONS)
 
-    def __init__(self, lam: float = 4.0, heuristic_weight: float = 1.0, field: dict | None = None,
-                 max_expansions: int | None = None):
-        if lam < 0:
-            raise ValueError(f"lam must be >= 0 (got {lam})")
-        if not heuristic_weight >= 1:
-            raise ValueError(f"heuristic_weight must be >= 1 (got {heuristic_weight})")
-        self.lam = float(lam)
-        self.heuristic_weight = float(heuristic_weight)
-        self.field_params = SafetyFieldParams(**_split(dict(field or {}), _FIELD_KEYS, "field"))
-        self.max_expansions = max_expansions
+    def check(self) -> None:
+        self.field_params = field_params_from(self.field)
+
+    def search(self, problem: PlanningProblem, name: str | None = None) -> PlanResult:
+        """The grid search alone (the improved FT-A* post-processes its result)."""
+        t_call = time.perf_counter()
+        f = problem_field(problem, self.field_params)
+        t0 = t_call - (f.build_s - (time.perf_counter() - t_call))
+        cost = CostModel(mode=COST_RISK, node_cost=f.values, params=np.array([self.lam]), heuristic=HEUR_OCTILE,
+                         heuristic_weight=self.heuristic_weight)
+        stats = field_stats(f) | {"lam": self.lam, "heuristic_weight": self.heuristic_weight}
+        return grid_search(problem, cost, name or self.name, self.max_expansions, t_start=t0, stats=stats)
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
-        t_call = time.perf_counter()
-        field, fstats, f_s = safety_field_for(problem, self.field_params)
-        t0 = t_call - (f_s - (time.perf_counter() - t_call))
-        cost = CostModel(mode=COST_RISK, node_cost=field, params=np.array([self.lam]), heuristic=HEUR_OCTILE,
-                         heuristic_weight=self.heuristic_weight)
-        stats = {"field_build_s": f_s, "sigma_eff_m": fstats["sigma_eff_m"], "lam": self.lam,
-                 "heuristic_weight": self.heuristic_weight, "field": asdict(self.field_params)}
-        res = grid_search(problem, cost, self.name, self.max_expansions, t_start=t0, stats=stats)
-        res.stats["_field"] = field
-        return res
+        return self.search(problem)

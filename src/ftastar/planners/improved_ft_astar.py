@@ -5,67 +5,86 @@ from __future__ import annotations
 import math
 import time
 
+import numpy as np
+
+from ..errors import InputError
 from ..path.prune import prune_waypoints
 from ..path.smooth import dubins_smooth
 from .base import PlanningProblem, PlanResult
-from .ft_astar import FTAStarPlanner, FTAStarRiskPlanner
+from .ft_astar import (
+    AMPLITUDE,
+    FIELD,
+    LAM,
+    RISK_HEURISTIC_WEIGHT,
+    W_DIST,
+    W_POT,
+    WEIGHTS,
+    FTAStarPlanner,
+    FTAStarRiskPlanner,
+    problem_field,
+)
+from .params import MAX_EXPANSIONS, Configurable, Param, ParamSet
 from .registry import register
+
+#: search parameters that only the paper-mode search uses / only the risk-weighted search uses
+_PAPER_ONLY = ("w_pot", "w_dist", "amplitude", "weights")
+_RISK_ONLY = ("lam", "heuristic_weight")
 
 
 @register("improved-ft-astar")
-class ImprovedFTAStarPlanner:
-    """FT-A* + eq. 27 pruning + 3D Dubins smoothing under the vehicle's limits.
+class ImprovedFTAStarPlanner(Configurable):
+    """FT-A* + eq. 27 pruning + 3D Dubins smoothing under the vehicle's limits (paper §3.3).
 
-    Parameters
-    ----------
-    search : {"paper", "risk"}
-        Which FT-A* cost model finds the grid path.  If the paper-mode path cannot
-        be smoothed (its greedy search can hug walls and wiggle vertically), the
-        planner retries once with the risk-weighted search (``fallback``).
-    fallback : bool
-        Allow that retry (default True); ``stats["search_used"]`` says which ran.
-    prune_tol : float
-        Tolerance of the potential-profile test of eq. 27 (unit-amplitude field).
-    turning_radius_m, pitch_limit_deg : float, optional
-        Override the vehicle's derived limits.
-    sample_step_m : float
-        Spacing of the smoothed samples (metres, <= 0.5).
-    dubins_model : {"vana_owen", "airplane"}
-        3D Dubins model (see :mod:`ftastar.path.dubins3d`).
-    **search_params
-        Passed to the FT-A* planner (w_pot, w_dist, amplitude, field, weights, lam, ...).
+    The grid path comes from the paper-mode FT-A* (``search: paper``, eq. 20-26) or the
+    risk-weighted one (``search: risk``); their parameters (``w_pot``, ``w_dist``,
+    ``amplitude``, ``weights`` / ``lam``, ``heuristic_weight``; ``field`` and
+    ``max_expansions`` for both) are this planner's own.  When the paper-mode path
+    cannot be smoothed (its greedy search can hug walls and wiggle vertically), the
+    planner retries once with the risk-weighted search if ``fallback`` is on;
+    ``stats["search_used"]`` says which ran.  A parameter that the configured
+    searches would not use is refused rather than ignored.
+    Parameters: :attr:`params` (``--help-params``).
     """
 
     name = "improved-ft-astar"
+    params = ParamSet(
+        Param("search", "str", "paper", "grid search: paper (FT-A*, eq. 20-26) or risk (risk-weighted, optimal)",
+              choices=("paper", "risk")),
+        Param("fallback", "bool", True, "retry with the risk-weighted search when the paper path cannot be smoothed"),
+        Param("prune_tol", "float", 0.02, "tolerance of eq. 27's potential-profile test (unit field)", lo=0.0),
+        Param("turning_radius_m", "float", None, "override the vehicle's turning radius, metres (null = vehicle's)",
+              lo=0.0, lo_open=True, optional=True),
+        Param("pitch_limit_deg", "float", None, "override the vehicle's climb limit, degrees (null = vehicle's)",
+              lo=0.0, hi=90.0, lo_open=True, hi_open=True, optional=True),
+        Param("sample_step_m", "float", 0.5, "spacing of the smoothed samples, metres", lo=0.0, hi=0.5, lo_open=True),
+        Param("dubins_model", "str", "vana_owen", "3D Dubins model (path/dubins3d)", choices=("vana_owen", "airplane")),
+        Param("max_refinements", "int", 400, "waypoints the smoother may insert before giving up", lo=0),
+        W_POT, W_DIST, AMPLITUDE, WEIGHTS, LAM, RISK_HEURISTIC_WEIGHT, FIELD, MAX_EXPANSIONS,
+    )
 
-    def __init__(self, search: str = "paper", prune_tol: float = 0.02, turning_radius_m: float | None = None,
-                 pitch_limit_deg: float | None = None, sample_step_m: float = 0.5, dubins_model: str = "vana_owen",
-                 max_refinements: int = 400, fallback: bool = True, **search_params):
-        if search not in ("paper", "risk"):
-            raise ValueError(f"search must be 'paper' or 'risk' (got {search!r})")
-        if prune_tol < 0:
-            raise ValueError(f"prune_tol must be >= 0 (got {prune_tol})")
-        if turning_radius_m is not None and not turning_radius_m > 0:
-            raise ValueError(f"turning_radius_m must be > 0 (got {turning_radius_m})")
-        if pitch_limit_deg is not None and not 0 < pitch_limit_deg < 90:
-            raise ValueError(f"pitch_limit_deg must be in (0, 90) (got {pitch_limit_deg})")
-        if not 0 < sample_step_m <= 0.5:
-            raise ValueError(f"sample_step_m must be in (0, 0.5] (got {sample_step_m})")
-        self.search_mode = search
-        self.fallback = bool(fallback) and search == "paper" and not search_params
-        self.searcher = (FTAStarPlanner if search == "paper" else FTAStarRiskPlanner)(**search_params)
-        self.prune_tol = float(prune_tol)
-        self.turning_radius_m = turning_radius_m
-        self.pitch_limit_deg = pitch_limit_deg
-        self.sample_step_m = float(sample_step_m)
-        self.dubins_model = dubins_model
-        self.max_refinements = int(max_refinements)
+    def check(self) -> None:
+        unused = _PAPER_ONLY if self.search == "risk" else (() if self.fallback else _RISK_ONLY)
+        bad = sorted(set(self.given) & set(unused))
+        if bad:
+            why = ("search is 'risk'" if self.search == "risk"
+                   else "search is 'paper' and fallback is off (the risk-weighted search never runs)")
+            raise InputError(f"planner.{bad[0]}", f"not used when {why}; remove it or change search/fallback")
+        risk = {k: self.config[k] for k in ("lam", "heuristic_weight", "field", "max_expansions")}
+        paper = {k: self.config[k] for k in ("w_pot", "w_dist", "amplitude", "weights", "field", "max_expansions")}
+        self.risk_searcher = FTAStarRiskPlanner(**risk)
+        self.searcher = FTAStarPlanner(**paper) if self.search == "paper" else self.risk_searcher
+        self.search_mode = self.search
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
+        if float(np.linalg.norm(problem.goal_m - problem.start_m)) == 0.0:
+            # nothing to search or smooth: the vehicle is already there
+            return PlanResult(self.name, "found", np.vstack([problem.start_m, problem.goal_m]),
+                              stats={"search_used": "none", "smoothed": False},
+                              message="start and goal are the same point")
         res = self._plan_with(self.searcher, problem, self.search_mode)
-        if res.status == "failed" and self.fallback:
+        if res.status == "failed" and self.fallback and self.search_mode == "paper":
             first = res
-            res = self._plan_with(FTAStarRiskPlanner(), problem, "risk")
+            res = self._plan_with(self.risk_searcher, problem, "risk")
             res.total_time_s += first.total_time_s
             res.search_time_s += first.search_time_s
             res.expanded_nodes += first.expanded_nodes
@@ -84,10 +103,11 @@ class ImprovedFTAStarPlanner:
             out += [tuple(p) for p in lim.slow_profiles]
         return out
 
-    def _plan_with(self, searcher, problem: PlanningProblem, mode: str) -> PlanResult:
-        base = searcher.plan(problem)
+    def _plan_with(self, searcher: FTAStarPlanner | FTAStarRiskPlanner, problem: PlanningProblem,
+                   mode: str) -> PlanResult:
+        base = searcher.search(problem, self.name)
         t0 = time.perf_counter() - base.total_time_s
-        field = base.stats.pop("_field")
+        field = problem_field(problem, searcher.field_params).values  # the cached field the search used
         stats = dict(base.stats)
         stats["search_used"] = mode
         if not base.found:
@@ -124,5 +144,4 @@ class ImprovedFTAStarPlanner:
         res = PlanResult(self.name, "found", sm.waypoints, samples=S[:, :3], expanded_nodes=base.expanded_nodes,
                          search_time_s=base.search_time_s, total_time_s=time.perf_counter() - t0, stats=stats,
                          headings_rad=S[:, 3], pitch_rad=S[:, 4])
-        res.stats["_field"] = field
         return res

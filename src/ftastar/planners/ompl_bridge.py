@@ -41,10 +41,12 @@ import time
 import numpy as np
 from numba import njit
 
+from ..errors import InputError
 from ..search.kernel import _voxel_blocked
 from ..search.kernel import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
-from .rrt import check_number, endpoints_problem
+from .common import SEED, BudgetedPlanner
+from .params import Param, ParamSet
 
 try:  # pragma: no cover - exercised only when the extra is installed
     from ompl import base as ob
@@ -130,61 +132,62 @@ if HAVE_OMPL:
             return self._check(s1[0], s1[1], s1[2], s2[0], s2[1], s2[2])
 
 
-class OMPLPlanner:
+class OMPLPlanner(BudgetedPlanner):
     """An OMPL geometric planner by name, on our grid collision model.
 
     Parameters
     ----------
     planner_name : str
         e.g. ``RRTstar``, ``InformedRRTstar``, ``BITstar``, ``RRTConnect``, ``PRMstar``.
-    max_time_s : float
-        Wall-clock budget handed to ``Planner.solve``.
-    range_m : float, optional
-        Steering range (``setRange``) for planners that have one; None = OMPL's
-        default (0.2 x the world box diagonal).
-    seed : int, optional
-        Seeds OMPL's global RNG (see module notes); default ``problem.seed``.
-    simplify : bool
-        Run OMPL's ``PathSimplifier.simplifyMax`` on the solution.
-    **planner_params
-        ``snake_case`` names of the planner's ``set<Name>`` methods, e.g.
-        ``goal_bias=0.05``, ``rewire_factor=1.1``, ``informed_sampling=True``.
+    **values
+        The declared :attr:`params` (``max_time_s``, ``range_m``, ``seed``, ``simplify``)
+        and the planner's own settings as ``snake_case`` names of its ``set<Name>``
+        methods, e.g. ``goal_bias=0.05``, ``rewire_factor=1.1``, ``informed_sampling=True``.
     """
 
-    def __init__(self, planner_name: str, max_time_s: float = 5.0, range_m: float | None = None,
-                 seed: int | None = None, simplify: bool = False, **planner_params):
+    params = ParamSet(
+        Param("max_time_s", "float", 5.0, "wall-clock budget handed to Planner.solve, seconds", lo=0.0, lo_open=True),
+        Param("range_m", "float", None, "steering range (setRange), metres; null = OMPL's default (0.2 x diagonal)",
+              lo=0.0, lo_open=True, optional=True),
+        SEED,
+        Param("simplify", "bool", False, "run OMPL's PathSimplifier.simplifyMax on the solution"),
+    )
+
+    def __init__(self, planner_name: str, **values):
         if not HAVE_OMPL:
-            raise ValueError("the OMPL bridge needs the optional 'ompl' package (pip install ftastar[ompl]); it is not importable")
+            raise InputError("planner", "the OMPL bridge needs the optional 'ompl' package (pip install ftastar[ompl]); "
+                             "it is not importable")
         valid = available_planners()
         if planner_name not in valid:
-            raise ValueError(f"planner_name {planner_name!r} is not an OMPL geometric planner; "
-                             f"valid: {', '.join(valid)}")
+            raise InputError("planner", f"{planner_name!r} is not an OMPL geometric planner; valid: {', '.join(valid)}")
         self.planner_name = planner_name
         self.name = f"ompl:{planner_name}"
         self._cls = getattr(og, planner_name)
-        self.max_time_s = check_number("max_time_s", max_time_s, lo=0, lo_open=True, what="seconds")
-        self.range_m = check_number("range_m", range_m, lo=0, lo_open=True, allow_none=True, what="metres")
-        if self.range_m is not None and not hasattr(self._cls, "setRange"):
-            raise ValueError(f"range_m: OMPL planner {planner_name} has no steering range (setRange); leave range_m=None")
-        self.seed = check_number("seed", seed, lo=0, integer=True, allow_none=True, what="non-negative integer")
-        if not isinstance(simplify, bool):
-            raise ValueError(f"simplify must be True or False; got {simplify!r}")
-        self.simplify = simplify
-        setters = sorted(_snake(m[3:]) for m in dir(self._cls) if m.startswith("set") and m not in
-                         ("setName", "setProblemDefinition", "setup", "setRange", "setProjectionEvaluator"))
+        setters = self.planner_settings(planner_name)
+        own = {k: v for k, v in values.items() if k in self.params}
         self._setters = {}
-        for k, v in planner_params.items():
-            meth = "set" + _camel(k)
-            if _snake(meth[3:]) not in setters:
-                raise ValueError(f"unknown parameter {k!r} for OMPL planner {planner_name}; allowed: "
-                                 f"{', '.join(setters) or 'none'} (plus max_time_s, range_m, seed, simplify)")
-            self._setters[meth] = v
+        for k, v in values.items():
+            if k in self.params:
+                continue
+            if k not in setters:
+                raise InputError(f"planner.{k}", f"unknown parameter for OMPL planner {planner_name}; allowed: "
+                                 f"{', '.join(setters) or 'none'} (plus {', '.join(self.params.names())})")
+            self._setters["set" + _camel(k)] = v
+        super().__init__(**own)
 
-    def plan(self, problem: PlanningProblem) -> PlanResult:
-        t0 = time.perf_counter()
-        bad = endpoints_problem(problem, self.name, t0)
-        if bad is not None:
-            return bad
+    def check(self) -> None:
+        if self.range_m is not None and not hasattr(self._cls, "setRange"):
+            raise InputError("planner.range_m", f"OMPL planner {self.planner_name} has no steering range (setRange); "
+                             "leave range_m null")
+
+    @staticmethod
+    def planner_settings(planner_name: str) -> list[str]:
+        """The snake_case names of an OMPL planner's own settings (its ``set<Name>`` methods)."""
+        cls = getattr(og, planner_name)
+        return sorted(_snake(m[3:]) for m in dir(cls) if m.startswith("set") and m not in
+                      ("setName", "setProblemDefinition", "setup", "setRange", "setProjectionEvaluator"))
+
+    def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
         w = problem.world
         g = w.grid
         nx, ny, nz = g.shape
@@ -234,7 +237,8 @@ class OMPLPlanner:
             try:
                 getattr(planner, meth)(v)
             except TypeError as err:
-                raise ValueError(f"{_snake(meth[3:])}: bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
+                raise InputError(f"planner.{_snake(meth[3:])}",
+                                 f"bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
         planner.setProblemDefinition(pdef)
         planner.setup()
         t_search = time.perf_counter()

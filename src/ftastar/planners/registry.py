@@ -7,7 +7,6 @@ import any planner; the first lookup imports them all (:mod:`ftastar.planners._l
 
 from __future__ import annotations
 
-import inspect
 from collections.abc import Callable
 from typing import Any
 
@@ -47,35 +46,44 @@ def planner_class(name: str) -> Any:
 
 
 def is_stochastic(name: str) -> bool:
-    """True when the planner draws random numbers (takes a ``seed``); every OMPL planner does."""
+    """True when the planner draws random numbers (declares a ``seed``); every OMPL planner does."""
     if name.startswith("ompl:"):
         return True
     _load_all()
     cls = _REGISTRY.get(name)
-    return cls is not None and "seed" in inspect.signature(cls.__init__).parameters
+    return cls is not None and "seed" in getattr(cls, "params", ())
 
 
 def make_planner(name: str, **params: Any) -> Planner:
-    """Instantiate a planner by name with keyword parameters (validated)."""
+    """Instantiate a planner by name with keyword parameters.
+
+    Raises
+    ------
+    InputError
+        For an unknown planner, or a parameter that is unknown, of the wrong type or
+        out of range (naming ``planner.<parameter>`` and what is allowed).
+    """
     if name.startswith("ompl:"):
         try:
             from .ompl_bridge import OMPLPlanner
         except ImportError:
             raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
-        try:
-            return OMPLPlanner(name[5:], **params)
-        except (TypeError, ValueError) as err:
-            raise InputError(f"planner ({name})", str(err)) from None
+        return OMPLPlanner(name[5:], **params)
+    return planner_class(name)(**params)
+
+
+def describe_params(name: str) -> str:
+    """The declared parameters of planner ``name`` as text (``ftastar plan --help-params``)."""
+    if name.startswith("ompl:"):
+        from .ompl_bridge import OMPLPlanner
+
+        OMPLPlanner(name[5:])  # validates the name
+        own = ", ".join(OMPLPlanner.planner_settings(name[5:])) or "none"
+        return (f"{name} parameters:\n{OMPLPlanner.params.describe()}\n  and the OMPL planner's own settings "
+                f"(snake_case of its set<Name> methods): {own}")
     cls = planner_class(name)
-    sig = inspect.signature(cls.__init__)
-    allowed = [p for p in sig.parameters if p != "self"]
-    for k in params:
-        if k not in allowed:
-            raise InputError(f"planner.{k}", f"unknown parameter for {name!r}; allowed: {', '.join(allowed) or 'none'}")
-    try:
-        return cls(**params)
-    except (TypeError, ValueError) as err:
-        raise InputError(f"planner ({name})", str(err)) from None
+    doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
+    return f"{name}: {doc}\nparameters:\n{cls.params.describe()}"
 
 
 def is_builtin(name: str) -> bool:

@@ -45,8 +45,9 @@ import numpy as np
 from numba import njit
 
 from ..search.kernel import segment_free as _segment_free
-from ..world.grid import VoxelGrid
 from .base import PlanningProblem, PlanResult
+from .common import MAX_TIME, SEED, BudgetedPlanner, budget_spent, free_fraction, max_iterations, resolve_seed
+from .params import Param, ParamSet
 from .registry import register
 
 _CHUNK = 512  # iterations per compiled call between budget checks
@@ -55,69 +56,6 @@ _BUCKET_FILL = 4  # refine the neighbour grid when vertices per cell exceed this
 
 
 # ------------------------------------------------------------------ validation helpers
-def check_number(name: str, value, *, lo=None, hi=None, lo_open=False, hi_open=False, integer=False,
-                 allow_none=False, what: str = ""):
-    """Validate a numeric parameter; raise ValueError naming it, its value and the allowed range."""
-    if value is None:
-        if allow_none:
-            return None
-        raise ValueError(f"{name} must be given ({what or 'a number'}); got None")
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise ValueError(f"{name} must be a number ({what or 'see docs'}); got {value!r}")
-    if integer and float(value) != int(value):
-        raise ValueError(f"{name} must be an integer; got {value!r}")
-    v = int(value) if integer else float(value)
-    if not math.isfinite(float(v)):
-        raise ValueError(f"{name} must be finite; got {value!r}")
-    bad = (lo is not None and (v <= lo if lo_open else v < lo)) or (hi is not None and (v >= hi if hi_open else v > hi))
-    if bad:
-        lo_s = "" if lo is None else (f"> {lo}" if lo_open else f">= {lo}")
-        hi_s = "" if hi is None else (f"< {hi}" if hi_open else f"<= {hi}")
-        rng = " and ".join(s for s in (lo_s, hi_s) if s)
-        raise ValueError(f"{name} must be {rng}{' (' + what + ')' if what else ''}; got {value!r}")
-    return v
-
-
-def check_budget(max_iterations, max_time_s, what_iter="iterations"):
-    it = check_number("max_iterations", max_iterations, lo=1, integer=True, allow_none=True, what=what_iter)
-    tm = check_number("max_time_s", max_time_s, lo=0, lo_open=True, allow_none=True, what="seconds")
-    if it is None and tm is None:
-        raise ValueError("give max_iterations and/or max_time_s (both are None, so the planner would never stop)")
-    return it, tm
-
-
-def budget_spent(it: int, t_start: float, max_iterations, max_time_s) -> bool:
-    """True once the iteration or the wall-time budget (either may be None) is used up."""
-    if max_iterations is not None and it >= max_iterations:
-        return True
-    return max_time_s is not None and time.perf_counter() - t_start >= max_time_s
-
-
-def resolve_seed(problem: PlanningProblem, seed) -> int:
-    s = problem.seed if seed is None else seed
-    return int(s) if s is not None else 0
-
-
-def free_fraction(world) -> float:
-    """Fraction of the world's voxels that are free in the inflated grid (cached on the world)."""
-    cache = world.__dict__.setdefault("_baseline_cache", {})
-    if "free_fraction" not in cache:
-        cache["free_fraction"] = float(1.0 - VoxelGrid.interior(world.blocked).mean())
-    return cache["free_fraction"]
-
-
-def endpoints_problem(problem: PlanningProblem, name: str, t0: float) -> PlanResult | None:
-    """A 'failed' result when the start or goal is not in a free voxel (else None)."""
-    w = problem.world
-    ok = w.is_free(np.vstack([problem.start_m, problem.goal_m]))
-    if ok.all():
-        return None
-    which = "start" if not ok[0] else "goal"
-    p = problem.start_m if which == "start" else problem.goal_m
-    return PlanResult(name, "failed", total_time_s=time.perf_counter() - t0,
-                      message=f"the {which} {tuple(np.round(p, 3))} is outside the world or in a blocked (inflated) voxel")
-
-
 # ------------------------------------------------------------------ compiled core
 @njit(cache=True, inline="always")
 def _clamp_cell(v, lo, h, n):
@@ -439,25 +377,12 @@ def _thin_history(its, costs, times, k=12):
     return [{"iteration": int(its[i]), "time_s": round(float(times[i]), 4), "cost_m": round(float(costs[i]), 3)} for i in sel]
 
 
-class _TreePlanner:
+class _TreePlanner(BudgetedPlanner):
     star = False
+    rewire_factor = 1.1
+    radius_cap_factor = 1.0
 
-    def __init__(self, step_m, goal_bias, max_iterations, max_time_s, seed, rewire_factor=1.1, radius_cap_factor=1.0):
-        self.step_m = check_number("step_m", step_m, lo=0, lo_open=True, allow_none=True,
-                                   what="steering step in metres; None = 10% of the world box diagonal")
-        self.goal_bias = check_number("goal_bias", goal_bias, lo=0, hi=1, hi_open=True, what="probability")
-        self.max_iterations, self.max_time_s = check_budget(max_iterations, max_time_s)
-        self.seed = check_number("seed", seed, lo=0, integer=True, allow_none=True, what="non-negative integer")
-        self.rewire_factor = check_number("rewire_factor", rewire_factor, lo=1.0,
-                                          what="multiple of the Karaman-Frazzoli gamma* lower bound")
-        self.radius_cap_factor = check_number("radius_cap_factor", radius_cap_factor, lo=0, lo_open=True,
-                                              what="rewire radius cap as a multiple of step_m")
-
-    def plan(self, problem: PlanningProblem) -> PlanResult:
-        t0 = time.perf_counter()
-        bad = endpoints_problem(problem, self.name, t0)
-        if bad is not None:
-            return bad
+    def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
         _warmup()
         w = problem.world
         g = w.grid
@@ -562,7 +487,8 @@ class _TreePlanner:
                 budget.append(f"{self.max_time_s:g} s")
             return PlanResult(self.name, "limit", expanded_nodes=n, search_time_s=search_time,
                               total_time_s=time.perf_counter() - t0, stats=stats,
-                              message=f"no path to the goal within the budget ({' / '.join(budget)}; {it} iterations, {n} vertices)")
+                              message=(f"no path to the goal within the budget ({' / '.join(budget)}; "
+                                       f"{it} iterations, {n} vertices)"))
         v = int(cand[ist[I_BEST]])
         chain = []
         while v >= 0:
@@ -578,54 +504,43 @@ class _TreePlanner:
                           total_time_s=time.perf_counter() - t0, stats=stats)
 
 
+_TREE_PARAMS = ParamSet(
+    Param("step_m", "float", None, "steering step (longest edge), metres; null = 10 % of the world box diagonal",
+          lo=0.0, lo_open=True, optional=True),
+    Param("goal_bias", "float", 0.05, "probability of sampling the goal itself (OMPL: 0.05)", lo=0.0, hi=1.0,
+          hi_open=True),
+    max_iterations(200_000),
+    MAX_TIME,
+    SEED,
+)
+
+
 @register("rrt")
 class RRTPlanner(_TreePlanner):
     """Rapidly-exploring random tree (LaValle 1998); stops at the first path.
 
-    Parameters
-    ----------
-    step_m : float, optional
-        Steering step (maximum edge length), metres; None = 10 % of the world box diagonal.
-    goal_bias : float
-        Probability of sampling the goal itself (default 0.05, as OMPL).
-    max_iterations, max_time_s : int, float, optional
-        Budget (at least one); the planner stops at whichever comes first.
-    seed : int, optional
-        Overrides ``problem.seed``.
+    Parameters: :attr:`params` (``--help-params``): steering step, goal bias, an
+    iteration and/or time budget (it stops at whichever comes first), seed.
     """
 
     name = "rrt"
     star = False
-
-    def __init__(self, step_m: float | None = None, goal_bias: float = 0.05, max_iterations: int | None = 200_000,
-                 max_time_s: float | None = 30.0, seed: int | None = None):
-        super().__init__(step_m, goal_bias, max_iterations, max_time_s, seed)
+    params = _TREE_PARAMS
 
 
 @register("rrt-star")
 class RRTStarPlanner(_TreePlanner):
     """Asymptotically optimal RRT* (Karaman & Frazzoli 2011) with choose-parent and rewiring.
 
-    Parameters
-    ----------
-    step_m : float, optional
-        Steering step, metres; None = 10 % of the world box diagonal.
-    goal_bias : float
-        Probability of sampling the goal (default 0.05).
-    max_iterations, max_time_s : int, float, optional
-        Budget (at least one); RRT* uses all of it, improving the path.
-    seed : int, optional
-        Overrides ``problem.seed``.
-    rewire_factor : float
-        gamma = rewire_factor * gamma*  (>= 1; 1.1 as OMPL).
-    radius_cap_factor : float
-        Rewire radius cap as a multiple of ``step_m``.
+    RRT* uses all of its budget, improving the path.  The rewiring radius is
+    ``rewire_factor`` times the Karaman-Frazzoli bound gamma*, capped at
+    ``radius_cap_factor`` steering steps.  Parameters: :attr:`params`.
     """
 
     name = "rrt-star"
     star = True
-
-    def __init__(self, step_m: float | None = None, goal_bias: float = 0.05, max_iterations: int | None = 150_000,
-                 max_time_s: float | None = 30.0, seed: int | None = None, rewire_factor: float = 1.1,
-                 radius_cap_factor: float = 1.0):
-        super().__init__(step_m, goal_bias, max_iterations, max_time_s, seed, rewire_factor, radius_cap_factor)
+    params = _TREE_PARAMS.extend(
+        max_iterations(150_000),
+        Param("rewire_factor", "float", 1.1, "gamma = rewire_factor x gamma* (OMPL: 1.1)", lo=1.0),
+        Param("radius_cap_factor", "float", 1.0, "rewire radius cap, in steering steps", lo=0.0, lo_open=True),
+    )

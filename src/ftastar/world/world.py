@@ -37,6 +37,32 @@ def obstacle_from_spec(spec) -> Obstacle:
 
 
 @dataclass
+class WorldCaches:
+    """Derived data a world owns, each slot named, built on demand and releasable at once.
+
+    Attributes
+    ----------
+    safety_field : object or None
+        The last :class:`~ftastar.fields.SafetyField` built for this world (4 bytes a voxel,
+        so one at a time).
+    search_spaces : dict
+        Search spaces by connectivity other than the default 26.
+    free_fraction : float or None
+        Fraction of free voxels in the inflated grid (sampling planners size their trees by it).
+    """
+
+    safety_field: object | None = None
+    search_spaces: dict = field(default_factory=dict)
+    free_fraction: float | None = None
+
+    def clear(self) -> None:
+        """Release everything (the next use rebuilds it)."""
+        self.safety_field = None
+        self.search_spaces.clear()
+        self.free_fraction = None
+
+
+@dataclass
 class World:
     """A planning world.
 
@@ -61,6 +87,7 @@ class World:
     voxel_map: VoxelMap | None = None
     terrain: object | None = None
     timings: dict = field(default_factory=dict)
+    caches: WorldCaches = field(default_factory=WorldCaches)
     _space: object | None = None
     _voxel_tree: object | None = None
 
