@@ -5,10 +5,12 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
 from .errors import InputError
+from .formatting import jsonable
 from .metrics import path_metrics
 from .planners import Limits, PlanningProblem, PlanResult, make_planner
 from .world.scenario import Scenario, load_scenario
@@ -21,7 +23,7 @@ class Setup:
 
     scenario: Scenario
     world: World
-    vehicle: object
+    vehicle: Any  # ftastar.vehicle.AUV4DOF
     limits: Limits
     problem: PlanningProblem
     timings: dict = field(default_factory=dict)
@@ -85,11 +87,10 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0) -> Setup:
     base_dir = str(Path(sc.source_path).parent) if sc.source_path else None
     world = build_world(sc.world, limits.radius_m, sc.vehicle.safety_margin_m,
                         sc.vehicle.conservative_inflation, base_dir=base_dir)
-    start, goal = sc.start, sc.goal
-    if world.terrain is not None:
-        start, goal = world.terrain.resolve_endpoints(sc)
-    start = world.check_endpoint("start", start)
-    goal = world.check_endpoint("goal", goal)
+    terrain: Any = world.terrain
+    start_in, goal_in = (sc.start, sc.goal) if terrain is None else terrain.resolve_endpoints(sc)
+    start = world.check_endpoint("start", start_in)
+    goal = world.check_endpoint("goal", goal_in)
     problem = PlanningProblem(world, start, goal, limits, sc.name, seed)
     timings = dict(world.timings)
     timings["world_total_s"] = time.perf_counter() - t0
@@ -134,25 +135,6 @@ def reference_field(setup: Setup) -> np.ndarray:
     return safety_field(setup.world, SafetyFieldParams(), setup.problem.motion).values
 
 
-def jsonable(obj):
-    """Recursively convert numpy scalars/arrays and non-finite floats (-> None) for JSON."""
-    import math
-
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v) for k, v in obj.items()}
-    if isinstance(obj, (list, tuple)):
-        return [jsonable(v) for v in obj]
-    if isinstance(obj, np.ndarray):
-        return jsonable(obj.tolist())
-    if isinstance(obj, (np.floating, float)):
-        return float(obj) if math.isfinite(obj) else None
-    if isinstance(obj, (np.integer,)):
-        return int(obj)
-    if isinstance(obj, np.bool_):
-        return bool(obj)
-    return obj
-
-
 def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: bool = True) -> dict:
     """The JSON object ``ftastar plan --json`` prints."""
     out = {
@@ -178,18 +160,19 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
         "stats": {k: v for k, v in result.stats.items() if not k.startswith("_")},
         "waypoints": result.waypoints.tolist(),
     }
+    S = np.asarray(result.samples)
     if with_samples:
-        out["samples"] = np.round(result.samples, 4).tolist()
-        if result.headings_rad is not None and len(result.samples):
+        out["samples"] = np.round(S, 4).tolist()
+        if result.headings_rad is not None and result.pitch_rad is not None and len(S):
             # heading (from +x, counter-clockwise) and pitch (+ climbing) at every sample: Figure 5's profile
             out["samples_heading_deg"] = np.round(np.degrees(result.headings_rad), 3).tolist()
             out["samples_pitch_deg"] = np.round(np.degrees(result.pitch_rad), 3).tolist()
-    if setup.world.terrain is not None and result.found:
+    terrain: Any = setup.world.terrain
+    if terrain is not None and result.found:
         # the full 0.5 m sampling of a 100 km transit is ~200,000 points; the report keeps <= 2,000
-        S = result.samples
         step = max(1, int(np.ceil(len(S) / 2000)))
-        rep = setup.world.terrain.path_report(S)  # altitude and depth over every sample
+        rep = terrain.path_report(S)  # altitude and depth over every sample
         if "samples_latlon" in rep:
-            rep["samples_latlon"] = setup.world.terrain.path_report(np.vstack([S[::step], S[-1:]]))["samples_latlon"]
+            rep["samples_latlon"] = terrain.path_report(np.vstack([S[::step], S[-1:]]))["samples_latlon"]
         out.update(rep)
     return jsonable(out)

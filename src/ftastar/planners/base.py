@@ -115,8 +115,9 @@ class PlanResult:
 
 
 class Planner(Protocol):
-    """The one planner interface."""
+    """The one planner interface: a name and ``plan(problem) -> PlanResult``."""
 
-    name: str
+    @property
+    def name(self) -> str: ...
 
     def plan(self, problem: PlanningProblem) -> PlanResult: ...

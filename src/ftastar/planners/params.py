@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass
-from typing import Any, ClassVar
+from typing import TYPE_CHECKING, Any, ClassVar
 
 import numpy as np
 
@@ -216,8 +216,11 @@ class Configurable:
     Subclasses check relations between parameters in :meth:`check`.
     """
 
-    name: ClassVar[str] = ""
+    name: str = ""
     params: ClassVar[ParamSet] = ParamSet()
+
+    if TYPE_CHECKING:  # parameters are attributes set from the declaration
+        def __getattr__(self, name: str) -> Any: ...
 
     def __init__(self, **values: Any):
         config = self.params.validate(values, "planner")
