@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test install bench clean browser lint
+.PHONY: demo test test-fast install bench clean browser lint docs
 
 $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
@@ -19,8 +19,13 @@ demo: $(STAMP)
 	$(BIN)/ftastar track paper-6 --planner improved-ft-astar --planner astar --out out/demo
 	$(BIN)/ftastar compare paper-6 --seeds 2 --out out/demo/compare
 
-test: $(STAMP) browser
+# everything: lint (ruff + mypy), the API docs check, the whole suite (slow tests included)
+test: $(STAMP) browser lint docs
 	$(BIN)/python -m pytest -q
+
+# the inner loop: no lint, no slow tests
+test-fast: $(STAMP)
+	$(BIN)/python -m pytest -q -m "not slow" -x
 
 # Debian's chromium for the HTML-report browser tests (they skip, saying why, where it cannot be had)
 browser:
@@ -35,5 +40,10 @@ clean:
 	rm -rf $(VENV) out .pytest_cache
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks examples
+	$(BIN)/ruff check src tests benchmarks examples scripts
 	$(BIN)/mypy
+
+# docs/api.md must be what the docstrings generate; the HTML API goes to out/docs/
+docs: $(STAMP)
+	$(BIN)/python scripts/gen_api_docs.py --check
+	$(BIN)/pdoc -d numpy -o out/docs ftastar

@@ -2,11 +2,14 @@
 
 A planner module registers its class with :func:`register`; :func:`make_planner`
 builds one by name with validated parameters.  Importing this module does not
-import any planner; the first lookup imports them all (:mod:`ftastar.planners._load_all`).
+import any planner: the first lookup imports the built-in planner modules by name
+(:data:`BUILTIN_MODULES`), so the registry depends on no planner and no planner
+module on another.
 """
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from typing import Any
 
@@ -27,8 +30,19 @@ def register(name: str) -> Callable[[type], type]:
     return deco
 
 
+#: the modules of the built-in planners, imported on the first lookup
+BUILTIN_MODULES = (
+    "ftastar.planners.astar",
+    "ftastar.planners.ft_astar",
+    "ftastar.planners.improved_ft_astar",
+    "ftastar.planners.rrt",
+    "ftastar.planners.aco",
+)
+
+
 def _load_all() -> None:
-    from . import _load_all  # noqa: F401  (imports every planner module)
+    for module in BUILTIN_MODULES:
+        importlib.import_module(module)
 
 
 def planner_names() -> list[str]:
