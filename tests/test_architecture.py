@@ -96,7 +96,7 @@ def test_no_import_cycles():
 
 def test_files_are_small_and_name_their_concern():
     long, unnamed = [], []
-    for mod, p in _modules().items():
+    for p in _modules().values():
         n = len(p.read_text().splitlines())
         rel = str(p.relative_to(SRC))
         if n > MAX_LINES and rel not in LONG_FILES_ALLOWED:
