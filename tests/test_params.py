@@ -183,3 +183,22 @@ def test_the_shortest_library_use_is_three_lines():
     flight = f.track(SMALL, planner="improved-ft-astar")
     assert flight.plan.found and flight.reached_goal
     assert set(f.__all__) >= {"plan", "track", "load_scenario", "scenario_from_dict", "Plan", "InputError"}
+
+
+def test_parameters_reach_the_planner_from_scenario_and_sweep_grid():
+    from ftastar.experiments.sweep import expand_runs, spec_from_dict
+    from ftastar.pipeline import planner_for
+
+    sc = ftastar.scenario_from_dict({**SMALL, "planner": {"name": "improved-ft-astar", "amplitude": 5,
+                                                          "field": {"sigma_m": 7.0}}})
+    setup = ftastar.prepare(sc)
+    pl = planner_for(setup)
+    assert pl.amplitude == 5 and pl.searcher.field_params.sigma_m == 7.0
+    spec = spec_from_dict({"scenarios": [{"bundled": "paper-6"}],
+                           "planners": [{"name": "improved-ft-astar", "grid": {"amplitude": [5, 20]}}]})
+    runs = expand_runs(spec)
+    assert sorted(r.params["amplitude"] for r in runs) == [5, 20]
+    bad = spec_from_dict({"scenarios": [{"bundled": "paper-6"}],
+                          "planners": [{"name": "improved-ft-astar", "grid": {"amplitude": [5, -1]}}]})
+    with pytest.raises(InputError, match="amplitude"):
+        expand_runs(bad)

@@ -50,7 +50,7 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
 def _space_with(world, connectivity):
     from ..search import GridSearchSpace
 
-    cache = world.__dict__.setdefault("_spaces", {})
+    cache = world.caches.search_spaces
     if connectivity not in cache:
         cache[connectivity] = GridSearchSpace(world.grid, world.blocked, connectivity)
     return cache[connectivity]
