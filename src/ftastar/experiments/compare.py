@@ -1,4 +1,4 @@
-"""``ftastar compare``: every planner on every scenario -- the paper's Table 4 and Figures 9-11.
+"""Comparing every planner on every scenario: the paper's Table 4 and Figures 9-11 (behind ``ftastar compare``).
 
 Deterministic planners run once per scenario; stochastic ones (RRT, RRT*, ACO, EACO, OMPL) once per
 seed, reported as the median with the min-max spread.  Each scenario's world is built once and shared
@@ -9,14 +9,17 @@ by its planners.  Every path is re-checked for collisions independently of the p
 from __future__ import annotations
 
 import csv
+import io
 import json
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
-from ..pipeline import jsonable, prepare, run
+from ..formatting import jsonable
+from ..outputs import atomic_path, make_output_dir, write_text
+from ..pipeline import prepare, run
 from ..planners.registry import is_stochastic
 
 PAPER_SCENARIOS = ["paper-6", "paper-8", "paper-10"]
@@ -129,23 +132,49 @@ def _fmt(v, key):
     return f"{v:.1f}"
 
 
-def write_tables(cells: list[Cell], out_dir: Path, seeds: int) -> tuple[Path, Path]:
-    out_dir.mkdir(parents=True, exist_ok=True)
+#: first characters that make a spreadsheet read a cell as a formula (CSV injection)
+_FORMULA_START = ("=", "+", "-", "@", "\t", "\r")
+
+
+def csv_cell(value: Any) -> Any:
+    """A value for a CSV cell: text that a spreadsheet would run as a formula gets a leading ``'``.
+
+    Numbers are written as they are (a negative number is not a formula).
+    """
+    if isinstance(value, str) and value.startswith(_FORMULA_START):
+        return "'" + value
+    return value
+
+
+def md_cell(text: Any) -> str:
+    """Text for a Markdown table cell or heading: ``|`` escaped, line breaks folded into spaces."""
+    return " ".join(str(text).splitlines()).replace("|", "\\|")
+
+
+def write_tables(cells: list[Cell], out_dir: Path, seeds: int, option: str = "--out") -> tuple[Path, Path]:
+    """Write ``table4.csv``, ``table4.md`` and ``compare.json`` into ``out_dir`` (each atomically).
+
+    Names (scenario, planner) are escaped: no spreadsheet formula in the CSV, no table
+    break or injected heading in the Markdown.  ``option`` names the destination in errors.
+    """
+    out_dir = make_output_dir(out_dir, option)
     rows = [c.summary() for c in cells]
     csv_path = out_dir / "table4.csv"
     keys = ["scenario", "planner", "runs", "success_rate", "collision_free"] + [
         k + s for k, _ in COLUMNS for s in ("", "_min", "_max")]
-    with open(csv_path, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=keys)
-        w.writeheader()
-        for r in rows:
-            w.writerow({k: r.get(k) for k in keys})
+    buf = io.StringIO(newline="")
+    w = csv.DictWriter(buf, fieldnames=keys)
+    w.writeheader()
+    for r in rows:
+        w.writerow({k: csv_cell(r.get(k)) for k in keys})
+    write_text(csv_path, buf.getvalue(), option)
     md = ["# Table 4 (reproduced)", "",
           f"Stochastic planners: median over {seeds} seeds, [min, max] below the median. "
           "'number of nodes' = expanded voxels (grid search), tree size (RRT/RRT*), distinct visited voxels "
           "(ACO/EACO). 'unbounded' curvature = a polyline with corners.", ""]
     for sc in dict.fromkeys(r["scenario"] for r in rows):
-        md += [f"## {sc}", "", "| metric | " + " | ".join(r["planner"] for r in rows if r["scenario"] == sc) + " |",
+        md += [f"## {md_cell(sc)}", "",
+               "| metric | " + " | ".join(md_cell(r["planner"]) for r in rows if r["scenario"] == sc) + " |",
                "|---|" + "---|" * sum(r["scenario"] == sc for r in rows)]
         mine = [r for r in rows if r["scenario"] == sc]
         for key, label in COLUMNS:
@@ -164,14 +193,14 @@ def write_tables(cells: list[Cell], out_dir: Path, seeds: int) -> tuple[Path, Pa
                 ("{:.1f} / {:,} / {:.2f}".format(*paper[r["planner"]]) if r["planner"] in paper else "-") for r in mine) + " |")
         md.append("")
     md_path = out_dir / "table4.md"
-    md_path.write_text("\n".join(md))
-    (out_dir / "compare.json").write_text(json.dumps(jsonable({"rows": rows, "runs": {
-        f"{c.scenario}/{c.planner}": c.runs for c in cells}}), indent=1))
+    write_text(md_path, "\n".join(md), option)
+    write_text(out_dir / "compare.json", json.dumps(jsonable({"rows": rows, "runs": {
+        f"{c.scenario}/{c.planner}": c.runs for c in cells}}), indent=1), option)
     return md_path, csv_path
 
 
-def write_figures(cells: list[Cell], out_dir: Path) -> list[Path]:
-    """Figure 9 (conditions), 10 (A*, FT-A*, improved FT-A*), 11 (RRT/RRT*, ACO/EACO)."""
+def write_figures(cells: list[Cell], out_dir: Path, option: str = "--out") -> list[Path]:
+    """Figure 9 (conditions), 10 (A*, FT-A*, improved FT-A*), 11 (RRT/RRT*, ACO/EACO), each written atomically."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -196,8 +225,11 @@ def write_figures(cells: list[Cell], out_dir: Path) -> list[Path]:
         fig.suptitle(title)
         fig.tight_layout()
         path = out_dir / name
-        fig.savefig(path, dpi=90)
-        plt.close(fig)
+        try:
+            with atomic_path(path, option) as tmp:
+                fig.savefig(tmp, dpi=90)
+        finally:
+            plt.close(fig)
         files.append(path)
 
     figure([[]], "figure9_conditions.png", "Figure 9: working conditions")
@@ -208,44 +240,3 @@ def write_figures(cells: list[Cell], out_dir: Path) -> list[Path]:
     if pairs:
         figure(pairs, "figure11_baselines.png", "Figure 11: RRT / RRT* and ACO / EACO")
     return files
-
-
-def cmd_compare(args) -> int:
-    from ..errors import InputError
-    from ..planners import planner_names
-
-    planners = args.planners or [p for p in PAPER_PLANNERS if p in planner_names()]
-    known = planner_names()
-    for p in planners:
-        if p not in known and not p.startswith("ompl:"):
-            raise InputError("--planners", f"unknown planner {p!r}; available: {', '.join(known)}, ompl:<Name>")
-    if args.seeds < 1:
-        raise InputError("--seeds", f"must be >= 1 (got {args.seeds})")
-    t0 = time.perf_counter()
-    cells = run_compare(args.scenarios or PAPER_SCENARIOS, planners, args.seeds, progress=not args.quiet)
-    out = Path(args.out)
-    md, csvp = write_tables(cells, out, args.seeds)
-    figs = write_figures(cells, out)
-    print(md.read_text())
-    print(f"wrote {md}, {csvp}, " + ", ".join(str(f) for f in figs) + f"  ({time.perf_counter() - t0:.1f} s)")
-    if args.html:
-        from ..viz.html_report import write_report
-
-        setups = {c.scenario: c.setup for c in cells}
-        write_report(args.html, [(setups[sc], {c.planner: (c.best, c.runs[0]) for c in cells
-                                               if c.scenario == sc and c.best is not None}, None)
-                                 for sc in setups])
-        print(f"wrote {args.html}")
-    bad = [c for c in cells if not c.summary()["collision_free"]]
-    return 1 if bad else 0
-
-
-def add_command(sub) -> None:
-    s = sub.add_parser("compare", help="run planners on scenarios: the paper's Table 4 and Figures 9-11")
-    s.add_argument("scenarios", nargs="*", help="YAML files or bundled names (default: paper-6 paper-8 paper-10)")
-    s.add_argument("--planners", nargs="+", help="planner names (default: all of the paper's)")
-    s.add_argument("--seeds", type=int, default=5, help="seeds per stochastic planner (default 5)")
-    s.add_argument("--out", default="out/compare", help="output directory (default out/compare)")
-    s.add_argument("--html", help="also write a self-contained interactive HTML report")
-    s.add_argument("--quiet", action="store_true", help="no progress bar")
-    s.set_defaults(func=cmd_compare)

@@ -1,0 +1,94 @@
+"""``ftastar plan``: plan one scenario, print a summary or JSON, optionally write result files."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import EXIT_NO_PATH, EXIT_OK
+from ..formatting import fmt_value
+from ..outputs import atomic_path, write_text
+from .common import add_quiet, add_seed, chatty, check_dir_option, check_file_option, output_dir, parse_params
+
+NAME = "plan"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register the ``plan`` command."""
+    s = sub.add_parser(NAME, help="plan one scenario", description="Plan one scenario and report the path.")
+    s.add_argument("scenario", nargs="?", default="paper-6", help="YAML file or bundled name (default paper-6)")
+    s.add_argument("--planner", default=None, help="planner name (default: the scenario's planner section)")
+    s.add_argument("--param", action="append", metavar="KEY=VALUE",
+                   help="planner parameter, the value parsed as YAML (repeatable)")
+    add_seed(s)
+    s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
+    s.add_argument("--out", metavar="DIR", help="directory for result.json and scene.png")
+    s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
+    add_quiet(s)
+    s.set_defaults(func=run)
+    return s
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan, print, write; exit 0 when a path was found, 3 when not."""
+    from ..pipeline import prepare, result_json
+    from ..pipeline import run as run_planner
+
+    params = parse_params(args.param)
+    check_dir_option(args.out, "--out")
+    check_file_option(args.html, "--html")
+    t0 = time.perf_counter()
+    setup = prepare(args.scenario, seed=args.seed)
+    result, metrics = run_planner(setup, args.planner, params)
+    obj = result_json(setup, result, metrics)
+    obj["process_time_s"] = time.perf_counter() - t0
+    if args.json:
+        print(json.dumps(obj, allow_nan=False))
+    elif not args.quiet:
+        print_summary(obj)
+    wrote: list[Path] = []
+    if args.out:
+        out = output_dir(args.out, "--out")
+        wrote.append(write_text(out / "result.json", json.dumps(obj, indent=1, allow_nan=False), "--out"))
+        from ..viz.scene import plot_scene
+
+        paths = {result.planner: result.samples} if result.found else {}
+        with atomic_path(out / "scene.png", "--out") as tmp:
+            plot_scene(setup.world, paths, setup.problem.start_m, setup.problem.goal_m,
+                       title=f"{setup.scenario.name}: {result.planner}", out_path=tmp)
+        wrote.append(out / "scene.png")
+    if args.html:
+        from ..viz.html_report import write_report
+
+        with atomic_path(args.html, "--html") as tmp:
+            write_report(tmp, setup, {result.planner: (result, metrics)})
+        wrote.append(Path(args.html))
+    if wrote and chatty(args):
+        print("wrote " + ", ".join(str(p) for p in wrote))
+    return EXIT_OK if result.found else EXIT_NO_PATH
+
+
+def print_summary(o: dict[str, Any]) -> None:
+    """Print the human-readable summary of a :func:`ftastar.pipeline.result_json` object.
+
+    The "world" time is the whole world build (``world_timings_s["world_total_s"]``: vehicle,
+    rasterisation, inflation, terrain, endpoint checks); inflation is shown as its part.
+    """
+    print(f"scenario {o['scenario']}   planner {o['planner']}")
+    if not o["found"]:
+        print(f"no path ({o['status']}): {o['message']}   expanded {o['expanded_nodes']}   "
+              f"search {o['search_time_s']:.3f} s")
+        return
+    print(f"  length {fmt_value(o['length_m'], ' m', 1)}   waypoints {o['n_waypoints']}   turning points "
+          f"{o['turning_points']}   expanded nodes {o['expanded_nodes']}")
+    print(f"  min clearance {fmt_value(o['min_clearance_m'], ' m')}   mean clearance "
+          f"{fmt_value(o['mean_clearance_m'], ' m', 1)}   max turn {fmt_value(o['max_turn_angle_deg'], ' deg', 1)}"
+          f"   max pitch {fmt_value(o['max_pitch_deg'], ' deg', 1)}")
+    t = o["world_timings_s"]
+    world_s = t.get("world_total_s", t.get("rasterize_s", 0.0))
+    print(f"  time: world {world_s:.2f} s (of which inflation {t.get('inflate_s', 0):.2f} s)"
+          f"   search {o['search_time_s']:.3f} s   planner total {o['total_time_s']:.3f} s"
+          f"   process {o['process_time_s']:.2f} s")

@@ -1,0 +1,118 @@
+"""``ftastar track``: plan, then fly the path on the 4-DOF vehicle model (LOS guidance + PID)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from ..errors import EXIT_NO_PATH, EXIT_OK, EXIT_TRACK, InputError
+from ..outputs import atomic_path, write_text
+from .common import (
+    add_quiet,
+    add_seed,
+    chatty,
+    check_dir_option,
+    check_file_option,
+    float_value,
+    output_dir,
+    parse_params,
+    staging_dir,
+)
+from .plan import print_summary
+
+NAME = "track"
+
+
+def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Register the ``track`` command."""
+    s = sub.add_parser(NAME, help="plan, then fly the path on the vehicle model (LOS guidance + PID)",
+                       description="Plan a scenario, then fly the path on the 4-DOF vehicle model.")
+    s.add_argument("scenario", nargs="?", default="paper-6", help="YAML file or bundled name (default paper-6)")
+    s.add_argument("--planner", action="append",
+                   help="planner (repeat to compare several; the first decides the exit code)")
+    s.add_argument("--param", action="append", metavar="KEY=VALUE",
+                   help="planner parameter, the value parsed as YAML (single --planner only; repeatable)")
+    add_seed(s)
+    s.add_argument("--goal-tolerance", type=float_value(positive=True), default=2.0, metavar="M",
+                   help="distance to the goal that counts as reached, m (finite, > 0; default 2)")
+    s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
+    s.add_argument("--out", metavar="DIR", help="directory for track.json and plots")
+    s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
+    add_quiet(s)
+    s.set_defaults(func=run)
+    return s
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan and fly; exit 0 when the goal was reached, 3 with no path, 4 when the vehicle failed."""
+    from ..pipeline import prepare, result_json
+    from ..pipeline import run as run_planner
+    from ..vehicle import AUV4DOF, simulate_tracking
+
+    if args.param and args.planner and len(args.planner) > 1:
+        raise InputError("--param", f"applies to a single --planner; got {len(args.planner)} planners "
+                                    f"({', '.join(args.planner)})")
+    params = parse_params(args.param)
+    check_dir_option(args.out, "--out")
+    check_file_option(args.html, "--html")
+    t0 = time.perf_counter()
+    setup = prepare(args.scenario, seed=args.seed)
+    planners = args.planner or [setup.scenario.planner.name]
+    runs: dict[str, tuple[Any, Any, dict[str, Any]]] = {}
+    for name in planners:
+        result, metrics = run_planner(setup, name, params if len(planners) == 1 else None)
+        plan = result_json(setup, result, metrics, with_samples=False)
+        if not result.found:
+            runs[name] = (result, None, {"planner": name, "reached_goal": False, "reason": "no path", "plan": plan})
+            continue
+        # fly at the speed the path was planned for (slower when the planner had to turn tighter)
+        speed = result.stats.get("planned_speed_m_s")
+        assert isinstance(setup.vehicle, AUV4DOF)
+        tr = simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
+                               goal_tolerance_m=args.goal_tolerance, speed_m_s=speed)
+        obj = tr.to_dict()
+        obj["planner"] = name
+        obj["plan"] = plan
+        runs[name] = (result, tr, obj)
+    main_name = planners[0]
+    result, tr, obj = runs[main_name]
+    obj["process_time_s"] = time.perf_counter() - t0
+    if len(planners) > 1:
+        obj["compared"] = {n: o for n, (_, _, o) in runs.items() if n != main_name}
+    if args.json:
+        print(json.dumps(obj, allow_nan=False))
+    elif not args.quiet:
+        for _n, (_, t, o) in runs.items():
+            print_summary({**o["plan"], "process_time_s": obj["process_time_s"]})
+            if t is None:
+                continue
+            print(f"  flown: {'reached goal' if o['reached_goal'] else 'FAILED (' + str(o['reason']) + ')'}"
+                  f"   time {o['time_to_goal_s'] or float('nan'):.1f} s   max cross-track "
+                  f"{o['max_cross_track_error_m']:.2f} m   rms {o['rms_cross_track_error_m']:.2f} m   "
+                  "min clearance flown "
+                  f"{o['min_clearance_flown_m'] if o['min_clearance_flown_m'] is not None else float('nan'):.2f} m"
+                  f"   energy {o['energy_j']:.0f} J")
+    wrote: list[Path] = []
+    if args.out:
+        out = output_dir(args.out, "--out")
+        wrote.append(write_text(out / "track.json", json.dumps(obj, indent=1, allow_nan=False), "--out"))
+        from ..viz.tracking import plot_tracking
+
+        with staging_dir(out, "--out") as stage:
+            files = plot_tracking(setup, {n: (r, t) for n, (r, t, _) in runs.items() if t is not None}, stage)
+        wrote += [out / Path(f).name for f in files]
+    if args.html:
+        from ..viz.html_report import write_report
+
+        with atomic_path(args.html, "--html") as tmp:
+            write_report(tmp, setup, {n: (r, o["plan"]) for n, (r, _, o) in runs.items()},
+                         flown={n: t for n, (_, t, _) in runs.items() if t is not None})
+        wrote.append(Path(args.html))
+    if wrote and chatty(args):
+        print("wrote " + ", ".join(str(p) for p in wrote))
+    if not result.found:
+        return EXIT_NO_PATH
+    return EXIT_OK if obj["reached_goal"] else EXIT_TRACK
