@@ -1,7 +1,7 @@
 """Generator, sweep spec, results store and the fault tolerance of ``ftastar sweep``.
 
 The fault tests use real processes only: the sweep CLI run as a subprocess
-(``python -m ftastar.experiments.sweep_cli``), killed with SIGKILL; a real
+(``python -m ftastar.cli.main``), killed with SIGKILL; a real
 ``dask scheduler`` and ``dask worker`` pair on 127.0.0.1, one worker killed;
 test-only planners (``tests/sweep_test_planners.py``, loaded by the spec's
 ``imports:``) that spin in numba code, raise or segfault.
@@ -26,12 +26,12 @@ TEST_PLANNERS = str(HERE / "sweep_test_planners.py")
 
 
 def cli(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "ftastar.experiments.sweep_cli", *map(str, args)],
+    return subprocess.run([sys.executable, "-m", "ftastar.cli.main", *map(str, args)],
                           capture_output=True, text=True, timeout=timeout)
 
 
 def spawn(*args, **kw):
-    return subprocess.Popen([sys.executable, "-m", "ftastar.experiments.sweep_cli", *map(str, args)],
+    return subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", *map(str, args)],
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)
 
 
@@ -356,12 +356,11 @@ def test_same_spec_same_rows_and_results_cli(tmp_path):
     assert r.returncode == 2 and "available" in r.stderr
 
 
-def test_commands_through_ftastar_once_registered(tmp_path):
-    """``ftastar generate|sweep|results`` once cli/extra.py calls sweep_cli.add_commands (skips before)."""
+def test_commands_through_ftastar(tmp_path):
+    """``ftastar generate|sweep|results`` are commands of the ``ftastar`` parser."""
     r = subprocess.run([sys.executable, "-m", "ftastar.cli.main", "generate", "--help"], capture_output=True,
                        text=True, timeout=120)
-    if r.returncode != 0:
-        pytest.skip("generate/sweep/results not registered in ftastar.cli.extra yet")
+    assert r.returncode == 0, r.stderr
     out = tmp_path / "g.yaml"
     r = subprocess.run([sys.executable, "-m", "ftastar.cli.main", "generate", "--obstacles", "4", "--seed", "1",
                         "--out", str(out)], capture_output=True, text=True, timeout=120)
