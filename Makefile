@@ -18,6 +18,7 @@ demo: $(STAMP)
 	$(BIN)/ftastar plan paper-6 --planner improved-ft-astar --out out/demo
 	$(BIN)/ftastar track paper-6 --planner improved-ft-astar --planner astar --out out/demo
 	$(BIN)/ftastar compare paper-6 --seeds 2 --out out/demo/compare
+	@echo "demo outputs written to $(CURDIR)/out/demo (result.json, scene.png, track.json, tracking plots, compare/)"
 
 test: $(STAMP) browser
 	$(BIN)/python -m pytest -q

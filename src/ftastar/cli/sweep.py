@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import sys
 
 from ..errors import EXIT_OK, InputError
 from .common import add_quiet, check_file_option, float_value, int_value, show_progress
@@ -43,23 +42,20 @@ def check_workers(workers: int | None) -> None:
         raise InputError("--workers", f"{workers} is more than the {cores} cores of this machine; give 1 to {cores}")
 
 
-def _warnings_only(line: str) -> None:
-    """The sweep's log under ``--quiet``: only warnings reach stderr."""
-    if line.startswith("warning"):
-        print(line, file=sys.stderr, flush=True)
-
-
 def run(args: argparse.Namespace) -> int:
-    """Run the sweep; exit 0 when it completed (failed runs are stored as rows, not an exit code)."""
+    """Run the sweep; exit 0 when it completed (failed runs are stored as rows, not an exit code).
+
+    ``--quiet`` drops the progress bar; the sweep's log lines and its closing summary line
+    (scripts read the counts from it) are still printed.
+    """
     from ..experiments.sweep import run_sweep
 
     check_workers(args.workers)
     if not args.dry_run:
         check_file_option(args.db, "--db")
     o = run_sweep(args.spec, db=args.db, workers=args.workers, scheduler=args.scheduler, timeout_s=args.timeout,
-                  retry_failed=args.retry_failed, progress=show_progress(args), dry_run=args.dry_run,
-                  log=_warnings_only if args.quiet else None)
-    if args.dry_run or args.quiet:
+                  retry_failed=args.retry_failed, progress=show_progress(args), dry_run=args.dry_run)
+    if args.dry_run:
         return EXIT_OK
     counts = ", ".join(f"{k} {v}" for k, v in sorted(o.counts.items(), key=lambda kv: -kv[1])) or "nothing new"
     print(f"sweep done: {o.planned} runs planned, {o.skipped} already stored, {o.new} new ({counts}); "
