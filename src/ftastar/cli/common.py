@@ -202,11 +202,17 @@ def check_file_option(path: str | os.PathLike | None, option: str,
     return p
 
 
-def check_dir_option(path: str | os.PathLike | None, option: str) -> Path | None:
-    """Check a directory destination before any work (writable, not a file); None passes through."""
+def check_dir_option(path: str | os.PathLike | None, option: str, files: tuple[str, ...] = ()) -> Path | None:
+    """Check a directory destination before any work (writable, not a file); None passes through.
+
+    ``files`` are the names the command will write inside it: each must be creatable or
+    replaceable as a regular file (not, say, a directory of that name).
+    """
     if path is None:
         return None
     p = check_output_dir(path, option)
+    for name in files:
+        check_output_file(p / name, option)
     _probe_write(p, option)
     return p
 

@@ -39,7 +39,7 @@ def run(args: argparse.Namespace) -> int:
     for p in planners:
         if p not in known and not p.startswith("ompl:"):
             raise InputError("--planners", f"unknown planner {p!r}; available: {', '.join(known)}, ompl:<Name>")
-    out = check_dir_option(args.out, "--out")
+    out = check_dir_option(args.out, "--out", ("table4.csv", "table4.md", "compare.json"))
     assert out is not None
     check_file_option(args.html, "--html")
     t0 = time.perf_counter()

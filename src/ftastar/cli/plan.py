@@ -38,7 +38,7 @@ def run(args: argparse.Namespace) -> int:
     from ..pipeline import run as run_planner
 
     params = parse_params(args.param)
-    check_dir_option(args.out, "--out")
+    check_dir_option(args.out, "--out", ("result.json", "scene.png"))
     check_file_option(args.html, "--html")
     t0 = time.perf_counter()
     setup = prepare(args.scenario, seed=args.seed)

@@ -56,7 +56,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--param", f"applies to a single --planner; got {len(args.planner)} planners "
                                     f"({', '.join(args.planner)})")
     params = parse_params(args.param)
-    check_dir_option(args.out, "--out")
+    check_dir_option(args.out, "--out", ("track.json", "tracking_3d.png", "heading.png", "cross_track.png"))
     check_file_option(args.html, "--html")
     t0 = time.perf_counter()
     setup = prepare(args.scenario, seed=args.seed)
