@@ -141,13 +141,13 @@ def test_output_dir_files_are_checked_before_planning(tmp_path, command, blocked
     assert sorted(p.name for p in out.iterdir()) == sorted([blocked, "old.json"])
 
 
-def _wait_until_running(proc: subprocess.Popen, timeout: float = 60.0) -> None:
-    """Until the command is past its imports (numba is loaded only when a command runs)."""
+def _wait_until_running(proc: subprocess.Popen, marker: str, timeout: float = 60.0) -> None:
+    """Until the command is past its imports: ``marker`` (a library only a command loads) is mapped."""
     t0 = time.monotonic()
     maps = Path(f"/proc/{proc.pid}/maps")
     while time.monotonic() - t0 < timeout and proc.poll() is None:
-        if "numba" in maps.read_text(errors="replace"):
-            time.sleep(1.0)
+        if marker in maps.read_text(errors="replace"):
+            time.sleep(1.5)
             return
         time.sleep(0.05)
     raise AssertionError(f"the command did not start (exit {proc.poll()})")
@@ -156,15 +156,21 @@ def _wait_until_running(proc: subprocess.Popen, timeout: float = 60.0) -> None:
 @pytest.mark.slow
 @pytest.mark.skipif(not Path("/proc/self/maps").exists(), reason="needs /proc to see the command start")
 @pytest.mark.parametrize("sig,code", [(signal.SIGINT, 130), (signal.SIGTERM, 143)], ids=["SIGINT", "SIGTERM"])
-def test_signal_stops_compare_cleanly(tmp_path, sig, code):
-    out = tmp_path / "o"
+def test_signal_stops_a_long_command_cleanly(tmp_path, sig, code):
+    """Ctrl-C / kill during a long Python-level command (drawing 100k obstacles, about a minute):
+    exit 128 + signal, one line, no output file and no temporary file left.
+
+    (A signal inside the compiled A* search is the kernel's concern, tested with the search.)
+    """
+    out = tmp_path / "g.yaml"
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
-    proc = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", "compare", "paper-6", "--seeds", "1",
+    proc = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", "generate", "--obstacles", "100000",
+                             "--check", "endpoints", "--size", "4000", "4000", "200", "--resolution", "20",
                              "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
     try:
-        _wait_until_running(proc)
+        _wait_until_running(proc, "pydantic_core")
         proc.send_signal(sig)
-        stdout, stderr = proc.communicate(timeout=180)
+        stdout, stderr = proc.communicate(timeout=60)
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -173,3 +179,4 @@ def test_signal_stops_compare_cleanly(tmp_path, sig, code):
     msg = assert_contract(done, code=code, out_dir=tmp_path)
     assert msg == "ftastar: interrupted"
     assert len(stderr.decode().strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
