@@ -44,3 +44,33 @@ def test_compare_paths_are_collision_free_and_tables_reproducible(tmp_path):
         for ra, rb in zip(a.runs, b.runs):
             for k in ("length_m", "expanded_nodes", "min_clearance_m", "n_waypoints", "risk_integral"):
                 assert ra[k] == rb[k], (a.planner, k)
+
+
+def test_names_cannot_inject_formulas_or_headings(tmp_path):
+    """A scenario's ``name:`` reaches table4.csv and table4.md escaped (CSV formula, Markdown heading/cell)."""
+    import csv
+
+    evil = '=HYPERLINK("http://x")|cmd\n# injected heading'
+    p = tmp_path / "evil.yaml"
+    p.write_text(yaml.safe_dump({"name": evil, "world": {"size": [40, 30, 20], "resolution": 1.0, "obstacles": []},
+                                 "start": [5, 5, 10], "goal": [35, 25, 10], "vehicle": {"model": "px210"}}))
+    cells = run_compare([str(p)], ["astar"], seeds=1, progress=False)
+    assert cells[0].scenario == evil
+    md, csv_path = write_tables(cells, tmp_path / "t", seeds=1)
+    with open(csv_path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    assert rows[0]["scenario"] == "'" + evil  # a spreadsheet shows it as text
+    assert rows[0]["planner"] == "astar"
+    lines = md.read_text().splitlines()
+    assert not any(ln.startswith("# injected") for ln in lines)
+    heading = [ln for ln in lines if ln.startswith("## ")]
+    assert heading == ['## =HYPERLINK("http://x")\\|cmd # injected heading']
+
+
+def test_csv_cells_keep_numbers_and_quote_formulas():
+    from ftastar.experiments.compare import csv_cell, md_cell
+
+    assert [csv_cell(v) for v in ("=1+1", "+x", "-x", "@x", "\tx", "\rx", "ok")] == [
+        "'=1+1", "'+x", "'-x", "'@x", "'\tx", "'\rx", "ok"]
+    assert csv_cell(-1.5) == -1.5 and csv_cell(None) is None
+    assert md_cell("a|b\nc") == "a\\|b c"

@@ -13,6 +13,7 @@ from pathlib import Path
 
 import pytest
 import yaml
+
 from contract import ROOT, assert_contract, run_cli
 
 
