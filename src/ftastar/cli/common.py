@@ -176,7 +176,8 @@ def _probe_write(start: Path, option: str) -> None:
         os.close(fd)
         os.unlink(tmp)
     except OSError as err:
-        raise InputError(option, f"cannot write under {str(probe)!r}: {err.strerror or err}") from None
+        raise InputError(option, f"cannot create files under {str(probe)!r} ({err.strerror or err}); "
+                                 "give a writable location") from None
 
 
 def check_file_option(path: str | os.PathLike | None, option: str,
