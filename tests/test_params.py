@@ -202,3 +202,29 @@ def test_parameters_reach_the_planner_from_scenario_and_sweep_grid():
                           "planners": [{"name": "improved-ft-astar", "grid": {"amplitude": [5, -1]}}]})
     with pytest.raises(InputError, match="amplitude"):
         expand_runs(bad)
+
+
+@pytest.mark.parametrize("planner", [*planner_names(), "ompl:RRTstar"])
+def test_help_params_lists_every_parameter(planner):
+    from contract import run_cli
+
+    proc = run_cli(["plan", "paper-6", "--planner", planner, "--help-params"])
+    assert proc.returncode == 0, proc.stderr.decode()
+    out = proc.stdout.decode()
+    names = (planner_class(planner).params.names() if not planner.startswith("ompl:")
+             else ["max_time_s", "range_m", "seed", "simplify", "goal_bias"])
+    for n in names:
+        assert n in out, (planner, n)
+
+
+@pytest.mark.slow
+def test_cli_sets_improved_search_parameters_and_names_bad_ones():
+    from contract import assert_contract, run_cli
+
+    ok = run_cli(["plan", "paper-6", "--planner", "improved-ft-astar", "--param", "amplitude=5", "--json"])
+    assert ok.returncode == 0, ok.stderr.decode()
+    assert json.loads(ok.stdout)["stats"]["amplitude"] == 5
+    for arg, name in (("amplitude=-5", "planner.amplitude"), ("warp=1", "planner.warp"),
+                      ("heuristic_weight=.inf", "planner.heuristic_weight"), ("max_expansions=true", "max_expansions"),
+                      ("max_expansions=1e400", "max_expansions"), ("max_expansions=-1", "max_expansions")):
+        assert_contract(run_cli(["plan", "paper-6", "--planner", "improved-ft-astar", "--param", arg]), 2, name)

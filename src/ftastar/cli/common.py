@@ -272,3 +272,22 @@ def ignore_further_signals() -> None:
     if threading.current_thread() is threading.main_thread():
         for s in (signal.SIGINT, signal.SIGTERM):
             signal.signal(s, signal.SIG_IGN)
+
+
+def add_help_params(parser: argparse.ArgumentParser) -> None:
+    """``--help-params``: print the chosen planner's declared parameters and exit."""
+    parser.add_argument("--help-params", action="store_true",
+                        help="print the parameters of the planner (--planner, else the scenario's) and exit")
+
+
+def print_help_params(args: argparse.Namespace) -> int:
+    """Print the declared parameters of ``--planner`` (or of the scenario's planner section)."""
+    from ..planners.registry import describe_params
+
+    names = args.planner if isinstance(args.planner, list) else [args.planner] if args.planner else []
+    if not names:
+        from ..world.scenario import load_scenario
+
+        names = [load_scenario(args.scenario).planner.name]
+    print("\n\n".join(describe_params(n) for n in names))
+    return 0

@@ -8,13 +8,14 @@ benchmark mismatch, a colliding path in ``compare``), 2 bad input, 3 no path exi
 from __future__ import annotations
 
 import argparse
+import contextlib
 import signal
 import sys
 from collections.abc import Iterator
 from types import ModuleType
 
 from .. import __version__
-from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, InputError, Interrupted
+from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, InputError, Interrupted
 from . import compare, generate, plan, results, scenarios, sweep, track, voxelbench
 from .common import Parser, ignore_further_signals, install_signal_handlers
 
@@ -71,6 +72,13 @@ def dispatch(args: argparse.Namespace) -> int:
         ignore_further_signals()
         print("ftastar: interrupted", file=sys.stderr, flush=True)
         return 128 + err.signum if isinstance(err, Interrupted) else EXIT_INTERRUPTED
+    except BrokenPipeError:
+        # the reader went away (`ftastar ... | head`): stop quietly, as POSIX tools do
+        import os
+
+        with contextlib.suppress(OSError):
+            os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return EXIT_OK
 
 
 def main(argv: list[str] | None = None) -> int:

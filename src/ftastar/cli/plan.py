@@ -11,7 +11,17 @@ from typing import Any
 from ..errors import EXIT_NO_PATH, EXIT_OK
 from ..formatting import fmt_value
 from ..outputs import atomic_path, write_text
-from .common import add_quiet, add_seed, chatty, check_dir_option, check_file_option, output_dir, parse_params
+from .common import (
+    add_help_params,
+    add_quiet,
+    add_seed,
+    chatty,
+    check_dir_option,
+    check_file_option,
+    output_dir,
+    parse_params,
+    print_help_params,
+)
 
 NAME = "plan"
 
@@ -27,6 +37,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     s.add_argument("--out", metavar="DIR", help="directory for result.json and scene.png")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
+    add_help_params(s)
     add_quiet(s)
     s.set_defaults(func=run)
     return s
@@ -37,6 +48,8 @@ def run(args: argparse.Namespace) -> int:
     from ..pipeline import prepare, result_json
     from ..pipeline import run as run_planner
 
+    if args.help_params:
+        return print_help_params(args)
     params = parse_params(args.param)
     check_dir_option(args.out, "--out", ("result.json", "scene.png"))
     check_file_option(args.html, "--html")

@@ -11,6 +11,7 @@ from typing import Any
 from ..errors import EXIT_NO_PATH, EXIT_OK, EXIT_TRACK, InputError
 from ..outputs import atomic_path, write_text
 from .common import (
+    add_help_params,
     add_quiet,
     add_seed,
     chatty,
@@ -19,6 +20,7 @@ from .common import (
     float_value,
     output_dir,
     parse_params,
+    print_help_params,
     staging_dir,
 )
 from .plan import print_summary
@@ -41,6 +43,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     s.add_argument("--out", metavar="DIR", help="directory for track.json and plots")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
+    add_help_params(s)
     add_quiet(s)
     s.set_defaults(func=run)
     return s
@@ -55,6 +58,8 @@ def run(args: argparse.Namespace) -> int:
     if args.param and args.planner and len(args.planner) > 1:
         raise InputError("--param", f"applies to a single --planner; got {len(args.planner)} planners "
                                     f"({', '.join(args.planner)})")
+    if args.help_params:
+        return print_help_params(args)
     params = parse_params(args.param)
     check_dir_option(args.out, "--out", ("track.json", "tracking_3d.png", "heading.png", "cross_track.png"))
     check_file_option(args.html, "--html")
