@@ -37,16 +37,18 @@ import hashlib
 import json
 import math
 import random
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Literal
 
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import InputError
+from ..world.obstacles import Box, Cylinder, Ellipsoid, Obstacle, Sphere
 
 GENERATOR_VERSION = 1
-SHAPES = ("sphere", "box", "cylinder", "ellipsoid")
+ShapeName = Literal["sphere", "box", "cylinder", "ellipsoid"]
+SHAPES: tuple[ShapeName, ...] = ("sphere", "box", "cylinder", "ellipsoid")
 _META_MARK = " meta: "
 
 
@@ -63,7 +65,7 @@ class GeneratorParams(BaseModel):
     decides the obstacle count and ``obstacles`` is ignored."""
     size_range: tuple[float, float] = (4.0, 14.0)
     """Range of an obstacle's characteristic half-extent (radius, half side, semi-axis)."""
-    shapes: dict[Literal["sphere", "box", "cylinder", "ellipsoid"], float] = Field(
+    shapes: dict[ShapeName, float] = Field(
         default_factory=lambda: {s: 1.0 for s in SHAPES})
     clutter: float = Field(default=0.0, ge=0, le=1)
     """Fraction of the obstacles placed near the start and the goal (half each)."""
@@ -176,44 +178,33 @@ def _unit(rng: random.Random) -> tuple[float, float, float]:
     return r * math.cos(t), r * math.sin(t), z
 
 
-def _shape(rng: random.Random, p: GeneratorParams, kind: str, c: list[float]) -> dict:
+def _shape(rng: random.Random, p: GeneratorParams, kind: str, c: list[float]) -> tuple[Obstacle, float]:
+    """Draw one obstacle of ``kind`` around ``c``; returns it and the volume it counts towards the density."""
     lo, hi = p.size_range
     Z = p.size[2]
+    ob: Obstacle
     if kind == "sphere":
-        return {"type": "sphere", "center": [_r(v) for v in c], "radius": _r(max(rng.uniform(lo, hi), 0.1))}
-    if kind == "box":
+        ob = Sphere((_r(c[0]), _r(c[1]), _r(c[2])), _r(max(rng.uniform(lo, hi), 0.1)))
+    elif kind == "box":
         h = [rng.uniform(lo, hi) for _ in range(3)]
         mn = [_r(c[i] - h[i]) for i in range(3)]
-        mx = [_r(c[i] + h[i]) for i in range(3)]
-        mx = [max(a, b + 0.1) for a, b in zip(mx, mn)]
-        return {"type": "box", "min": mn, "max": mx}
-    if kind == "cylinder":  # a column standing on the floor
+        mx = [max(_r(c[i] + h[i]), mn[i] + 0.1) for i in range(3)]
+        ob = Box((mn[0], mn[1], mn[2]), (mx[0], mx[1], mx[2]))
+    elif kind == "cylinder":  # a column standing on the floor, its foot 1 m below it
         top = _r(rng.uniform(0.3, 1.0) * Z)
-        return {"type": "cylinder", "center": [_r(c[0]), _r(c[1])], "radius": _r(max(rng.uniform(lo, hi), 0.1)),
-                "z_min": _r(-1.0), "z_max": max(top, 0.1)}
-    radii = [_r(max(rng.uniform(lo, hi), 0.1)) for _ in range(3)]
-    return {"type": "ellipsoid", "center": [_r(v) for v in c], "radii": radii}
+        column = Cylinder((_r(c[0]), _r(c[1])), _r(max(rng.uniform(lo, hi), 0.1)), 0.0, max(top, 0.1))
+        # the density counts the column above the floor, not the buried foot
+        return replace(column, z_min=_r(-1.0)), column.volume_m3()
+    else:
+        radii = [_r(max(rng.uniform(lo, hi), 0.1)) for _ in range(3)]
+        ob = Ellipsoid((_r(c[0]), _r(c[1]), _r(c[2])), (radii[0], radii[1], radii[2]))
+    return ob, ob.volume_m3()
 
 
-def _volume(o: dict) -> float:
-    t = o["type"]
-    if t == "sphere":
-        return 4.0 / 3.0 * math.pi * o["radius"] ** 3
-    if t == "box":
-        return math.prod(b - a for a, b in zip(o["min"], o["max"]))
-    if t == "cylinder":
-        return math.pi * o["radius"] ** 2 * (o["z_max"] - max(o["z_min"], 0.0))
-    return 4.0 / 3.0 * math.pi * math.prod(o["radii"])
-
-
-def _clearance(o: dict, pts) -> float:
+def _clearance(ob: Obstacle, pts: list[list[float]]) -> float:
+    """Smallest signed distance from the points to the obstacle, metres."""
     import numpy as np
 
-    from ..world.scenario import BoxSpec, CylinderSpec, EllipsoidSpec, SphereSpec
-    from ..world.world import obstacle_from_spec
-
-    cls = {"sphere": SphereSpec, "box": BoxSpec, "cylinder": CylinderSpec, "ellipsoid": EllipsoidSpec}[o["type"]]
-    ob = obstacle_from_spec(cls(**o))
     P = np.asarray(pts, dtype=float)
     return float(np.min(ob.signed_distance(P[:, 0], P[:, 1], P[:, 2])))
 
@@ -241,12 +232,12 @@ def _draw(p: GeneratorParams, seed: int, attempt: int, clearance: float) -> tupl
             c = [min(max(e[k] + d * u[k], 0.0), (X, Y, Z)[k]) for k in range(3)]
         else:
             c = [rng.uniform(0.0, X), rng.uniform(0.0, Y), rng.uniform(0.0, Z)]
-        o = _shape(rng, p, kind, c)
-        if _clearance(o, [start, goal]) < clearance:
+        ob, ob_vol = _shape(rng, p, kind, c)
+        if _clearance(ob, [start, goal]) < clearance:
             rejected += 1
             continue
-        obstacles.append(o)
-        vol += _volume(o)
+        obstacles.append(ob.to_spec())
+        vol += ob_vol
         i += 1
     info = {"n_obstacles": len(obstacles), "obstacle_volume_fraction": round(vol / (X * Y * Z), 5),
             "rejected_draws": rejected}
@@ -276,11 +267,16 @@ def generate(params: GeneratorParams | dict, seed: int) -> Generated:
 
     p = params if isinstance(params, GeneratorParams) else params_from_dict(params)
     seed = int(seed)
+    if p.check != "none":
+        # a world the machine cannot build is a resource error, not an infeasible world
+        from ..world.grid import VoxelGrid, check_memory
+
+        check_memory(VoxelGrid.from_size(p.size, (p.resolution,) * 3, field="size"), "size")
     clearance = p.endpoint_clearance_m
     if clearance is None:
         clearance = _vehicle_inflation(p) + p.resolution
     name = p.name or f"gen-{p.key()[:8]}-s{seed}"
-    last = None
+    last: tuple[dict, dict, Any] | None = None
     for attempt in range(p.max_tries):
         body, info = _draw(p, seed, attempt, clearance)
         world = {"size": [_r(v) for v in p.size], "resolution": float(p.resolution), "obstacles": body["obstacles"]}
@@ -321,6 +317,7 @@ def generate(params: GeneratorParams | dict, seed: int) -> Generated:
         last = (d, meta, setup)
         if feasible is not False:
             break
+    assert last is not None  # max_tries >= 1
     d, meta, setup = last
     verdict = {True: "feasible", False: "INFEASIBLE", None: "unchecked"}[meta["feasible"]]
     extra = f" (A* path {meta['astar_length_m']:.1f} m)" if meta.get("astar_length_m") is not None else ""

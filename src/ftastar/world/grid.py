@@ -29,6 +29,25 @@ SEARCH_BYTES_PER_VOXEL = 13
 WORLD_BYTES_PER_VOXEL = 2
 #: Bytes per voxel of a float32 safety field (padded).
 FIELD_BYTES_PER_VOXEL = 4
+#: Largest voxel count per axis a grid may have (indices stay far from int64 overflow).
+MAX_AXIS_VOXELS = 2.0**31
+#: Largest padded voxel count of a grid (flat indices stay far from int64 overflow).
+MAX_VOXELS = 2.0**50
+
+
+def bytes_per_voxel(with_field: bool = True) -> int:
+    """Bytes per padded voxel a world needs to be built and searched."""
+    return WORLD_BYTES_PER_VOXEL + SEARCH_BYTES_PER_VOXEL + (FIELD_BYTES_PER_VOXEL if with_field else 0)
+
+
+def _fmt_bytes(n: float) -> str:
+    if n >= 2**60:
+        return f"{n / 2**60:.3g} EiB"
+    return f"{n / 2**30:.1f} GiB"
+
+
+def _fmt_count(shape) -> str:
+    return "x".join(f"{float(v):.0f}" if float(v) < 1e15 else f"{float(v):.3g}" for v in shape)
 
 
 @dataclass(frozen=True)
@@ -55,16 +74,37 @@ class VoxelGrid:
         object.__setattr__(self, "shape", tuple(int(n) for n in self.shape))
 
     @classmethod
-    def from_size(cls, size_m, resolution_m, origin_m=(0.0, 0.0, 0.0)) -> VoxelGrid:
+    def from_size(cls, size_m, resolution_m, origin_m=(0.0, 0.0, 0.0), field: str = "world.size",
+                  with_field: bool = True) -> VoxelGrid:
         """Grid covering a box of ``size_m`` metres at ``resolution_m``.
 
         The voxel count per axis is ``ceil(size / d)`` (sizes within 1e-9 of a
         multiple are not rounded up), so the grid covers at least the box.
+
+        Parameters
+        ----------
+        size_m, resolution_m, origin_m : array_like
+            Box size, voxel edge lengths and minimum corner, metres.
+        field : str
+            The input named when the grid is too large to describe at all.
+        with_field : bool
+            Whether the memory estimate in that error counts a safety field.
+
+        Raises
+        ------
+        InputError
+            When the voxel count is beyond any machine (it would overflow the
+            integer index types): the message gives the estimate.
         """
         size = np.asarray(size_m, dtype=np.float64).reshape(3)
         res = np.broadcast_to(np.asarray(resolution_m, dtype=np.float64), (3,)).copy()
-        n = np.ceil(size / res - 1e-9).astype(np.int64)
-        return cls(np.asarray(origin_m, dtype=np.float64), res, tuple(int(v) for v in n))
+        n_f = np.ceil(size / res - 1e-9)
+        if not np.all(np.isfinite(n_f)) or np.any(n_f > MAX_AXIS_VOXELS) or float(np.prod(n_f + 2)) > MAX_VOXELS:
+            need = float(np.prod(n_f + 2)) * bytes_per_voxel(with_field)
+            raise InputError(field, f"a {_fmt_count(n_f)} voxel world needs about {_fmt_bytes(need)} to build and "
+                                    f"search, far beyond this machine; use a coarser resolution or a smaller world")
+        nx, ny, nz = (int(v) for v in n_f)
+        return cls(np.asarray(origin_m, dtype=np.float64), res, (nx, ny, nz))
 
     # ------------------------------------------------------------------ sizes
     @property
@@ -74,7 +114,8 @@ class VoxelGrid:
 
     @property
     def padded_shape(self) -> tuple[int, int, int]:
-        return tuple(n + 2 for n in self.shape)  # type: ignore[return-value]
+        nx, ny, nz = self.shape
+        return nx + 2, ny + 2, nz + 2
 
     @property
     def n_padded(self) -> int:
@@ -157,8 +198,7 @@ class VoxelGrid:
 
 def estimate_memory_bytes(grid: VoxelGrid, with_field: bool = True) -> int:
     """Bytes a world of this grid needs to be built and searched."""
-    per = WORLD_BYTES_PER_VOXEL + SEARCH_BYTES_PER_VOXEL + (FIELD_BYTES_PER_VOXEL if with_field else 0)
-    return grid.n_padded * per
+    return grid.n_padded * bytes_per_voxel(with_field)
 
 
 def available_memory_bytes() -> int:
@@ -166,21 +206,56 @@ def available_memory_bytes() -> int:
     try:
         with open("/proc/meminfo") as fh:
             info = {line.split(":")[0]: int(line.split()[1]) * 1024 for line in fh}
-        return info.get("MemAvailable", info.get("MemTotal"))
+        have = info.get("MemAvailable", info.get("MemTotal"))
+        if have is not None:
+            return have
     except OSError:  # pragma: no cover - non-Linux
-        import os
+        pass
+    import os  # pragma: no cover - non-Linux
 
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")  # pragma: no cover
+
+
+def check_memory_bytes(need_bytes: float, field: str, what: str, fraction: float = 0.8) -> None:
+    """Refuse a job whose estimated footprint exceeds ``fraction`` of free memory, before allocating.
+
+    Parameters
+    ----------
+    need_bytes : float
+        The estimate, bytes.
+    field : str
+        The input that decides the size (named in the error).
+    what : str
+        What needs the memory, e.g. ``"a 400x400x400 voxel world"``.
+    fraction : float
+        Share of the available memory a job may use.
+
+    Raises
+    ------
+    InputError
+        Naming ``field``, the estimate and the memory available.
+    """
+    have = available_memory_bytes()
+    if need_bytes > fraction * have:
+        raise InputError(
+            field,
+            f"{what} needs about {_fmt_bytes(need_bytes)} to build and search, but only "
+            f"{have / 2**30:.1f} GiB is available (limit {fraction:.0%}); use a coarser resolution or a smaller world",
+        )
 
 
 def check_memory(grid: VoxelGrid, field: str = "world", fraction: float = 0.8, with_field: bool = True) -> None:
-    """Refuse a grid whose estimated footprint exceeds ``fraction`` of free memory."""
-    need = estimate_memory_bytes(grid, with_field)
-    have = available_memory_bytes()
-    if need > fraction * have:
-        raise InputError(
-            field,
-            f"a {grid.shape[0]}x{grid.shape[1]}x{grid.shape[2]} voxel world needs about "
-            f"{need / 2**30:.1f} GiB to build and search, but only {have / 2**30:.1f} GiB is available "
-            f"(limit {fraction:.0%}); use a coarser resolution or a smaller world",
-        )
+    """Refuse a grid whose estimated footprint exceeds ``fraction`` of free memory.
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+    field : str
+        The input that decides the size (named in the error).
+    fraction : float
+        Share of the available memory a world may use.
+    with_field : bool
+        Count a float32 safety field too.
+    """
+    check_memory_bytes(estimate_memory_bytes(grid, with_field), field,
+                       f"a {grid.shape[0]}x{grid.shape[1]}x{grid.shape[2]} voxel world", fraction)

@@ -8,6 +8,7 @@ line number.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -25,7 +26,8 @@ class VoxelMap:
 
     @property
     def shape(self) -> tuple[int, int, int]:
-        return self.blocked.shape  # type: ignore[return-value]
+        nx, ny, nz = self.blocked.shape
+        return int(nx), int(ny), int(nz)
 
 
 @dataclass(frozen=True)
@@ -49,8 +51,17 @@ def _read_lines(path: str | Path) -> list[str]:
         raise InputError(str(path), "not a text file") from None
 
 
-def read_3dmap(path: str | Path) -> VoxelMap:
-    """Read a ``.3dmap`` file into a :class:`VoxelMap`."""
+def read_3dmap(path: str | Path, check: Callable[[tuple[int, int, int]], None] | None = None) -> VoxelMap:
+    """Read a ``.3dmap`` file into a :class:`VoxelMap`.
+
+    Parameters
+    ----------
+    path : str or Path
+    check : callable, optional
+        Called with the header's grid size ``(X, Y, Z)`` before any array of that
+        size is allocated; it raises (an InputError) to refuse a map too large for
+        the machine.  Without it a map larger than 2**40 voxels is refused.
+    """
     lines = _read_lines(path)
     if not lines:
         raise InputError(f"{path}:1", "empty file; expected header 'voxel X Y Z'")
@@ -63,7 +74,14 @@ def read_3dmap(path: str | Path) -> VoxelMap:
         raise InputError(f"{path}:1", f"grid size must be three integers, got {lines[0]!r}") from None
     if min(dims) <= 0:
         raise InputError(f"{path}:1", f"grid size must be positive, got {dims}")
-    body = [ln for ln in lines[1:]]
+    shape = (dims[0], dims[1], dims[2])
+    n_cells = float(dims[0]) * float(dims[1]) * float(dims[2])
+    if n_cells > 2.0**40:
+        raise InputError(f"{path}:1", f"grid size {dims[0]}x{dims[1]}x{dims[2]} is {n_cells:.3g} voxels, "
+                                      f"at least {n_cells / 2**30:.3g} GiB; far beyond this machine")
+    if check is not None:
+        check(shape)
+    body = lines[1:]
     try:
         arr = np.array([ln.split() for ln in body if ln.strip()], dtype=np.int64)
     except ValueError:
@@ -82,7 +100,7 @@ def read_3dmap(path: str | Path) -> VoxelMap:
         nonempty = [n for n, ln in enumerate(body, start=2) if ln.strip()]
         n = nonempty[int(np.argmax(bad))]
         raise InputError(f"{path}:{n}", f"voxel {tuple(arr[np.argmax(bad)])} outside the grid {dims}")
-    listed = np.zeros(dims, dtype=bool)
+    listed = np.zeros(shape, dtype=bool)
     listed[arr[:, 0], arr[:, 1], arr[:, 2]] = True
     blocked = ~listed if head[0] == "rev_voxel" else listed
     return VoxelMap(blocked, str(path))
@@ -95,7 +113,7 @@ def read_3dscen(path: str | Path) -> list[VoxelScenario]:
         raise InputError(f"{path}:1", "expected 'version 1'")
     if len(lines) < 2 or not lines[1].strip():
         raise InputError(f"{path}:2", "expected the map file name")
-    out = []
+    out: list[VoxelScenario] = []
     for n, ln in enumerate(lines[2:], start=3):
         parts = ln.split()
         if not parts:
@@ -107,5 +125,5 @@ def read_3dscen(path: str | Path) -> list[VoxelScenario]:
             opt = float(parts[6])
         except ValueError:
             raise InputError(f"{path}:{n}", f"fields 1-6 must be integers and field 7 a number: {ln!r}") from None
-        out.append(VoxelScenario(len(out), tuple(v[:3]), tuple(v[3:]), opt, n))
+        out.append(VoxelScenario(len(out), (v[0], v[1], v[2]), (v[3], v[4], v[5]), opt, n))
     return out

@@ -1,22 +1,37 @@
-"""Geometric obstacle primitives and their rasterization into a voxel grid.
+"""Geometric obstacle primitives: their geometry, description, and rasterization into a voxel grid.
 
 Every primitive offers an exact (or, for the ellipsoid interior, bounded)
 *signed distance* ``signed_distance(x, y, z)`` in metres -- negative inside --
 that broadcasts over numpy arrays.  The same function serves the clearance
 metric (points), the occupancy rasterization and the surface-distance safety
 field (grid blocks given as broadcast 1-D axes), so there is one geometry.
+
+Each primitive also describes itself, so no other module switches on its kind:
+``to_spec()`` (the scenario form, a plain dict), ``mesh()`` (vertices and
+triangles for plots), ``describe()`` (one line of text) and ``volume_m3()``.
+:func:`obstacle_from_spec` is the one way from a scenario entry to a primitive.
 """
 
 from __future__ import annotations
 
-from collections.abc import Iterable, Iterator
+import math
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numba import njit
 
+from ..errors import InputError
+from ..formatting import fmt_point
 from .grid import VoxelGrid
+
+#: Latitude-longitude segments of sphere/ellipsoid meshes (vertices = (U + 1) * (V + 1)).
+SPHERE_SEGMENTS = (36, 18)
+#: Segments around a cylinder.
+CYLINDER_SEGMENTS = 48
+
+Mesh = tuple[np.ndarray, np.ndarray]
 
 
 @njit(cache=True)
@@ -53,10 +68,62 @@ def _ellipsoid_sd(x, y, z, c, a, iterations):
     return out
 
 
-class Obstacle(Protocol):
-    """What the world needs of an obstacle."""
+def _ellipsoid_mesh(centre, radii, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Mesh:
+    """Latitude-longitude mesh of an axis-aligned ellipsoid: vertices (V, 3), triangles (T, 3)."""
+    nu, nv = segments
+    u = np.linspace(0.0, 2 * np.pi, nu + 1)
+    v = np.linspace(0.0, np.pi, nv + 1)
+    U, V = np.meshgrid(u, v, indexing="ij")
+    c, r = np.asarray(centre, float), np.asarray(radii, float)
+    P = np.stack([c[0] + r[0] * np.cos(U) * np.sin(V), c[1] + r[1] * np.sin(U) * np.sin(V),
+                  c[2] + r[2] * np.cos(V)], axis=-1).reshape(-1, 3)
+    idx = np.arange((nu + 1) * (nv + 1)).reshape(nu + 1, nv + 1)
+    a, b, cc, d = idx[:-1, :-1], idx[1:, :-1], idx[1:, 1:], idx[:-1, 1:]
+    T = np.concatenate([np.stack([a, b, cc], -1).reshape(-1, 3), np.stack([a, cc, d], -1).reshape(-1, 3)])
+    return P, T
 
-    kind: str
+
+def box_mesh(lo, hi) -> Mesh:
+    """The 8 vertices and 12 triangles of the axis-aligned box ``lo``..``hi`` (metres)."""
+    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
+    P = np.array([[(hi if (n >> k) & 1 else lo)[k] for k in range(3)] for n in range(8)])
+    # vertex n has x from bit 0, y from bit 1, z from bit 2
+    T = np.array([[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6],   # z = lo, z = hi
+                  [0, 1, 4], [1, 5, 4], [2, 6, 3], [3, 6, 7],   # y = lo, y = hi
+                  [0, 4, 2], [2, 4, 6], [1, 3, 5], [3, 7, 5]])  # x = lo, x = hi
+    return P, T
+
+
+def _cylinder_mesh(centre_xy, radius: float, z_min: float, z_max: float, n: int = CYLINDER_SEGMENTS) -> Mesh:
+    """Side and caps of a vertical cylinder: vertices (2n + 2, 3), triangles (4n, 3)."""
+    t = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
+    x = centre_xy[0] + radius * np.cos(t)
+    y = centre_xy[1] + radius * np.sin(t)
+    bottom = np.column_stack([x, y, np.full(n, z_min)])
+    top = np.column_stack([x, y, np.full(n, z_max)])
+    P = np.vstack([bottom, top, [[centre_xy[0], centre_xy[1], z_min], [centre_xy[0], centre_xy[1], z_max]]])
+    i = np.arange(n)
+    j = (i + 1) % n
+    cb, ct = 2 * n, 2 * n + 1
+    T = np.concatenate([np.column_stack([i, j, n + i]), np.column_stack([j, n + j, n + i]),
+                        np.column_stack([np.full(n, cb), j, i]), np.column_stack([np.full(n, ct), n + i, n + j])])
+    return P, T
+
+
+def _sphere_segments(segments: int | None) -> tuple[int, int]:
+    return SPHERE_SEGMENTS if segments is None else (int(segments), max(int(segments) // 2, 2))
+
+
+def _field(spec: Any, name: str) -> Any:
+    """Attribute ``name`` of a scenario obstacle entry (a pydantic spec or a plain mapping)."""
+    return spec[name] if isinstance(spec, Mapping) else getattr(spec, name)
+
+
+class Obstacle(Protocol):
+    """What the world, the plots and the generator need of an obstacle."""
+
+    @property
+    def kind(self) -> str: ...
 
     def signed_distance(self, x, y, z) -> np.ndarray: ...
 
@@ -64,6 +131,14 @@ class Obstacle(Protocol):
 
     @property
     def centre(self) -> np.ndarray: ...
+
+    def to_spec(self) -> dict[str, Any]: ...
+
+    def mesh(self, segments: int | None = None) -> Mesh: ...
+
+    def describe(self) -> str: ...
+
+    def volume_m3(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -83,6 +158,27 @@ class Sphere:
     def aabb(self):
         c = self.centre
         return c - self.radius, c + self.radius
+
+    @classmethod
+    def from_spec(cls, spec: Any) -> Sphere:
+        """The sphere of a scenario entry ``{type: sphere, center: [x, y, z], radius: r}``."""
+        return cls(tuple(_field(spec, "center")), float(_field(spec, "radius")))
+
+    def to_spec(self) -> dict[str, Any]:
+        """The scenario form of this sphere."""
+        return {"type": "sphere", "center": list(self.center), "radius": self.radius}
+
+    def mesh(self, segments: int | None = None) -> Mesh:
+        """Latitude-longitude mesh (``segments`` around, default :data:`SPHERE_SEGMENTS`)."""
+        return _ellipsoid_mesh(self.center, (self.radius,) * 3, _sphere_segments(segments))
+
+    def describe(self) -> str:
+        """One line: centre and radius, metres."""
+        return f"sphere centre {fmt_point(self.center)} m, radius {self.radius:g} m"
+
+    def volume_m3(self) -> float:
+        """Volume, cubic metres."""
+        return 4.0 / 3.0 * math.pi * self.radius ** 3
 
 
 @dataclass(frozen=True)
@@ -110,6 +206,27 @@ class Box:
     def aabb(self):
         return np.asarray(self.min, float), np.asarray(self.max, float)
 
+    @classmethod
+    def from_spec(cls, spec: Any) -> Box:
+        """The box of a scenario entry ``{type: box, min: [x, y, z], max: [x, y, z]}``."""
+        return cls(tuple(_field(spec, "min")), tuple(_field(spec, "max")))
+
+    def to_spec(self) -> dict[str, Any]:
+        """The scenario form of this box."""
+        return {"type": "box", "min": list(self.min), "max": list(self.max)}
+
+    def mesh(self, segments: int | None = None) -> Mesh:
+        """The 8 corners and 12 triangles (``segments`` is ignored)."""
+        return box_mesh(self.min, self.max)
+
+    def describe(self) -> str:
+        """One line: the two corners, metres."""
+        return f"box {fmt_point(self.min)} .. {fmt_point(self.max)} m"
+
+    def volume_m3(self) -> float:
+        """Volume, cubic metres."""
+        return math.prod(b - a for a, b in zip(self.min, self.max, strict=True))
+
 
 @dataclass(frozen=True)
 class Cylinder:
@@ -135,6 +252,31 @@ class Cylinder:
         lo = np.array([self.center[0] - self.radius, self.center[1] - self.radius, self.z_min])
         hi = np.array([self.center[0] + self.radius, self.center[1] + self.radius, self.z_max])
         return lo, hi
+
+    @classmethod
+    def from_spec(cls, spec: Any) -> Cylinder:
+        """The cylinder of a scenario entry ``{type: cylinder, center: [x, y], radius, z_min, z_max}``."""
+        return cls(tuple(_field(spec, "center")), float(_field(spec, "radius")), float(_field(spec, "z_min")),
+                   float(_field(spec, "z_max")))
+
+    def to_spec(self) -> dict[str, Any]:
+        """The scenario form of this cylinder."""
+        return {"type": "cylinder", "center": list(self.center), "radius": self.radius, "z_min": self.z_min,
+                "z_max": self.z_max}
+
+    def mesh(self, segments: int | None = None) -> Mesh:
+        """Side and caps (``segments`` around, default :data:`CYLINDER_SEGMENTS`)."""
+        return _cylinder_mesh(self.center, self.radius, self.z_min, self.z_max,
+                              CYLINDER_SEGMENTS if segments is None else int(segments))
+
+    def describe(self) -> str:
+        """One line: axis, radius and height range, metres."""
+        return (f"cylinder axis {fmt_point(self.center)} m, radius {self.radius:g} m, "
+                f"z {self.z_min:g} .. {self.z_max:g} m")
+
+    def volume_m3(self) -> float:
+        """Volume, cubic metres."""
+        return math.pi * self.radius ** 2 * (self.z_max - self.z_min)
 
 
 @dataclass(frozen=True)
@@ -169,6 +311,51 @@ class Ellipsoid:
         r = np.asarray(self.radii, dtype=np.float64)
         return c - r, c + r
 
+    @classmethod
+    def from_spec(cls, spec: Any) -> Ellipsoid:
+        """The ellipsoid of a scenario entry ``{type: ellipsoid, center: [x, y, z], radii: [a, b, c]}``."""
+        return cls(tuple(_field(spec, "center")), tuple(_field(spec, "radii")))
+
+    def to_spec(self) -> dict[str, Any]:
+        """The scenario form of this ellipsoid."""
+        return {"type": "ellipsoid", "center": list(self.center), "radii": list(self.radii)}
+
+    def mesh(self, segments: int | None = None) -> Mesh:
+        """Latitude-longitude mesh (``segments`` around, default :data:`SPHERE_SEGMENTS`)."""
+        return _ellipsoid_mesh(self.center, self.radii, _sphere_segments(segments))
+
+    def describe(self) -> str:
+        """One line: centre and semi-axes, metres."""
+        return f"ellipsoid centre {fmt_point(self.center)} m, radii {fmt_point(self.radii)} m"
+
+    def volume_m3(self) -> float:
+        """Volume, cubic metres."""
+        return 4.0 / 3.0 * math.pi * math.prod(self.radii)
+
+
+#: Obstacle classes by their scenario ``type``.
+OBSTACLE_TYPES: dict[str, Any] = {c.kind: c for c in (Sphere, Box, Cylinder, Ellipsoid)}
+
+
+def obstacle_from_spec(spec: Any) -> Obstacle:
+    """The primitive of one scenario obstacle entry (a pydantic spec or a mapping with ``type``).
+
+    Parameters
+    ----------
+    spec : ObstacleSpec or mapping
+        ``type`` is one of ``sphere``, ``box``, ``cylinder``, ``ellipsoid``; the other
+        keys are that type's (metres).
+
+    Returns
+    -------
+    Obstacle
+    """
+    kind = _field(spec, "type")
+    cls = OBSTACLE_TYPES.get(kind)
+    if cls is None:
+        raise InputError("world.obstacles", f"unknown obstacle type {kind!r}; allowed: {', '.join(OBSTACLE_TYPES)}")
+    return cls.from_spec(spec)
+
 
 def signed_distance_points(obstacles: Iterable[Obstacle], points_m) -> np.ndarray:
     """Minimum signed distance from each point to any obstacle (inf if none)."""
@@ -186,8 +373,13 @@ def iter_blocks(grid: VoxelGrid, lo_m, hi_m, max_block_voxels: int = 4_000_000) 
     the broadcast-shaped centre coordinates of that slab, in x slabs of at most
     ``max_block_voxels`` voxels, so memory stays bounded for large obstacles.
     """
-    lo = np.maximum(np.floor((np.asarray(lo_m) - grid.origin) / grid.resolution - 0.5).astype(int), 0)
-    hi = np.minimum(np.ceil((np.asarray(hi_m) - grid.origin) / grid.resolution + 0.5).astype(int), grid.shape)
+    # clip in float before converting: a coordinate of 1e19 m (or 1e300) must not overflow int64
+    # and wrap around to a negative index, which would drop the obstacle
+    shape = np.asarray(grid.shape, dtype=np.float64)
+    lo_f = np.floor((np.asarray(lo_m, dtype=np.float64) - grid.origin) / grid.resolution - 0.5)
+    hi_f = np.ceil((np.asarray(hi_m, dtype=np.float64) - grid.origin) / grid.resolution + 0.5)
+    lo = np.clip(np.where(np.isnan(lo_f), 0.0, lo_f), 0.0, shape).astype(np.int64)
+    hi = np.clip(np.where(np.isnan(hi_f), shape, hi_f), 0.0, shape).astype(np.int64)
     if np.any(hi <= lo):
         return
     ys = grid.axis_centres(1, lo[1], hi[1])[None, :, None]

@@ -16,10 +16,11 @@ from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ..errors import InputError
+from ..formatting import clip_message
+from ..yaml_io import load_yaml_file
 
 Vec3 = tuple[float, float, float]
 Vec2 = tuple[float, float]
@@ -124,7 +125,8 @@ class TerrainSpec(_Strict):
         if not (-90.0 <= lat0 < lat1 <= 90.0):
             raise ValueError(f"must be [lon_min, lon_max, lat_min, lat_max] with -90 <= lat_min < lat_max <= 90 (got {list(v)})")
         if not (-180.0 <= lon0 < lon1 <= 360.0) or lon1 - lon0 > 360.0:
-            raise ValueError(f"must be [lon_min, lon_max, lat_min, lat_max] with -180 <= lon_min < lon_max <= 360 (got {list(v)})")
+            raise ValueError("must be [lon_min, lon_max, lat_min, lat_max] with -180 <= lon_min < lon_max <= 360 "
+                             f"(got {list(v)})")
         return v
 
     @model_validator(mode="after")
@@ -240,8 +242,9 @@ def _format_validation(err: ValidationError) -> InputError:
     elif e["type"] == "missing":
         msg = "required key is missing"
     if "input" in e and e["type"] not in ("extra_forbidden", "missing", "union_tag_invalid") and not isinstance(e["input"], dict):
-        msg += f" (got {e['input']!r})"
-    return InputError(field or "scenario", msg)
+        msg += f" (got {clip_message(repr(e['input']), 120)})"
+    # a 200k-element list must not become a 600 KB "one line" message
+    return InputError(clip_message(field or "scenario", 200), clip_message(msg))
 
 
 def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
@@ -276,10 +279,5 @@ def load_scenario(name_or_path: str | Path) -> Scenario:
                 "scenario",
                 f"{str(name_or_path)!r} is neither a file nor a bundled scenario; bundled: {', '.join(bundled_names())}",
             )
-    try:
-        data = yaml.safe_load(p.read_text())
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f"{p}:{mark.line + 1}" if mark else str(p)
-        raise InputError(where, f"invalid YAML: {getattr(err, 'problem', err)}") from None
+    data = load_yaml_file(p, str(p))  # UTF-8 only, no duplicate keys, bounded size and depth
     return scenario_from_dict(data, str(p))

@@ -13,27 +13,21 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ..errors import InputError
+from ..formatting import fmt_point
 from .grid import VoxelGrid, check_memory
 from .movingai import VoxelMap, read_3dmap
-from .obstacles import Box, Cylinder, Ellipsoid, Obstacle, Sphere, rasterize, signed_distance_points
+from .obstacles import obstacle_from_spec, rasterize, signed_distance_points
 from .scenario import WorldSpec
 
+if TYPE_CHECKING:
+    from .terrain import Terrain
 
-def obstacle_from_spec(spec) -> Obstacle:
-    t = spec.type
-    if t == "sphere":
-        return Sphere(tuple(spec.center), float(spec.radius))
-    if t == "box":
-        return Box(tuple(spec.min), tuple(spec.max))
-    if t == "cylinder":
-        return Cylinder(tuple(spec.center), float(spec.radius), float(spec.z_min), float(spec.z_max))
-    if t == "ellipsoid":
-        return Ellipsoid(tuple(spec.center), tuple(spec.radii))
-    raise InputError("world.obstacles", f"unknown obstacle type {t!r}")  # pragma: no cover
+__all__ = ["World", "build_world", "inflation_radius", "obstacle_from_spec"]
 
 
 @dataclass
@@ -59,10 +53,10 @@ class World:
     blocked: np.ndarray
     inflation_m: float
     voxel_map: VoxelMap | None = None
-    terrain: object | None = None
+    terrain: Terrain | None = None
     timings: dict = field(default_factory=dict)
     _space: object | None = None
-    _voxel_tree: object | None = None
+    _voxel_tree: tuple[Any, np.ndarray] | None = None
 
     # ---------------------------------------------------------- validity
     @property
@@ -108,6 +102,7 @@ class World:
         from scipy.spatial import cKDTree
 
         if self._voxel_tree is None:
+            assert self.voxel_map is not None, "voxel clearance of a world without a voxel map"
             raw = self.voxel_map.blocked
             # only surface voxels matter for distances from outside
             inner = raw.copy()
@@ -133,20 +128,52 @@ class World:
 
     # ---------------------------------------------------------- endpoints
     def check_endpoint(self, which: str, p_m) -> np.ndarray:
-        """Raise InputError unless ``p_m`` is inside the world and in a free voxel."""
+        """Raise InputError unless ``p_m`` is inside the world and in a free voxel.
+
+        Parameters
+        ----------
+        which : str
+            The field the point came from (``start``, ``goal``), named in the error.
+        p_m : array_like, shape (3,)
+            The point, metres.
+
+        Returns
+        -------
+        ndarray, shape (3,)
+            The point as float64.
+        """
         p = np.asarray(p_m, dtype=np.float64)
         if not bool(self.grid.contains(p)[0]):
             raise InputError(
                 which,
-                f"{_fmt(p)} lies outside the world box {_fmt(self.grid.origin)}..{_fmt(self.grid.upper_m)} m",
+                f"{fmt_point(p)} lies outside the world box {fmt_point(self.grid.origin)}.."
+                f"{fmt_point(self.grid.upper_m)} m",
             )
         if not bool(self.is_free(p[None])[0]):
-            c = float(self.clearance(p[None])[0])
-            near, dist = self.nearest_free(p)
-            where = f"the nearest free voxel centre is {dist:.1f} m away at {_fmt(near)}" if near is not None else "no free voxel nearby"
-            inside = "inside an obstacle" if c <= 0 else f"inside the inflated obstacle zone (clearance {c:.2f} m < {self.inflation_m:.2f} m required)"
-            raise InputError(which, f"{_fmt(p)} lies {inside}; {where}")
+            raise InputError(which, self._blocked_message(p))
         return p
+
+    def _blocked_message(self, p: np.ndarray) -> str:
+        """Why a point inside the world is not free: every number in it is what the check used."""
+        c = float(self.clearance(p[None])[0])
+        near, dist = self.nearest_free(p)
+        where = (f"the nearest free voxel centre is {dist:.1f} m away at {fmt_point(near)}" if near is not None
+                 else "no free voxel nearby")
+        if c <= 0:
+            return f"{fmt_point(p)} lies inside an obstacle; {where}"
+        # the planners test voxel centres, and the inflation may include the voxel half-diagonal, so the
+        # point's own clearance can exceed the inflation: report the voxel centre's distance too
+        ijk = self.grid.world_to_voxel(p[None])[0]
+        centre = self.grid.voxel_to_world(ijk[None])
+        cc = float(self.clearance(centre)[0])
+        if cc <= self.inflation_m:
+            why = (f"lies in a voxel whose centre {fmt_point(centre[0])} is {cc:.2f} m from an obstacle surface, "
+                   f"within the {self.inflation_m:.2f} m the obstacles are inflated by for the planners "
+                   f"(the point itself is {c:.2f} m clear)")
+        else:
+            why = (f"lies in a voxel the planners treat as blocked (seabed, depth limit or voxel map; "
+                   f"the point is {c:.2f} m clear of the nearest surface)")
+        return f"{fmt_point(p)} {why}; {where}"
 
     def nearest_free(self, p_m, max_radius_vox: int = 64):
         """Nearest free voxel centre to a point (searching a cube of growing size)."""
@@ -165,10 +192,6 @@ class World:
                     return pts[i], float(d[i])
             r *= 2
         return None, float("inf")
-
-
-def _fmt(v) -> str:
-    return "(" + ", ".join(f"{x:g}" for x in np.asarray(v, dtype=float)) + ")"
 
 
 def inflation_radius(vehicle_radius_m: float, safety_margin_m: float, grid: VoxelGrid, conservative: bool) -> float:
@@ -208,14 +231,17 @@ def build_world(
         path = Path(spec.voxel_map)
         if not path.is_absolute() and base_dir is not None and not path.exists():
             path = Path(base_dir) / path
-        vmap = read_3dmap(path)
-        grid = VoxelGrid(spec.origin, spec.resolution_xyz, vmap.shape)
+        origin, res = np.asarray(spec.origin, dtype=np.float64), np.asarray(spec.resolution_xyz, dtype=np.float64)
+        vmap = read_3dmap(path, check=lambda shape: check_memory(
+            VoxelGrid(origin, res, shape), "world.voxel_map", with_field=with_field))
+        grid = VoxelGrid(origin, res, vmap.shape)
     elif spec.terrain is not None:
         from .terrain import terrain_grid
 
         terrain, grid = terrain_grid(spec, base_dir)
     else:
-        grid = VoxelGrid.from_size(spec.size, spec.resolution_xyz, spec.origin)
+        grid = VoxelGrid.from_size(spec.size, spec.resolution_xyz, spec.origin, field="world.size",
+                                   with_field=with_field)
     check_memory(grid, "world.resolution", with_field=with_field)
     timings["load_s"] = time.perf_counter() - t0
 
