@@ -67,3 +67,28 @@ def clip_message(text: str, limit: int = 300) -> str:
     """Cut a user-facing message to ``limit`` characters (a 200k-element input must not print 600 KB)."""
     text = " ".join(str(text).split())
     return text if len(text) <= limit else text[: limit - 15] + " ... (truncated)"
+
+
+def fmt_table(v: Any, nd: int = 2, unit: str = "") -> str:
+    """A table cell: thousands separators, ``nd`` decimals plus ``unit``; ``–`` for None/NaN, ``∞``, yes/no.
+
+    Parameters
+    ----------
+    v : None, bool, int, float or numpy scalar
+    nd : int
+        Decimals of a float.
+    unit : str
+        Appended to a finite float.
+    """
+    if v is None:
+        return "–"
+    if isinstance(v, (bool, np.bool_)):
+        return "yes" if v else "no"
+    if isinstance(v, (int, np.integer)):
+        return f"{int(v):,}"
+    v = float(v)
+    if math.isinf(v):
+        return "∞"
+    if math.isnan(v):
+        return "–"
+    return f"{v:,.{nd}f}{unit}"
