@@ -148,14 +148,14 @@ def test_voxel_surface_mesh():
 
 def test_long_paths_are_decimated_keeping_corners():
     n = 50_000
-    idx = H._decimate(n, H.MAX_PATH_POINTS, keep=np.array([10, 20_000, 49_000]))
+    idx = H.decimate(n, H.MAX_PATH_POINTS, keep=np.array([10, 20_000, 49_000]))
     assert len(idx) <= H.MAX_PATH_POINTS and idx[0] == 0 and idx[-1] == n - 1
     assert {10, 20_000, 49_000} <= set(idx.tolist()) and np.all(np.diff(idx) > 0)
     S = np.zeros((101, 3))
     S[:51, 0] = np.arange(51)
     S[50:, 0] = 50
     S[50:, 1] = np.arange(51)
-    assert H._corner_samples(S).tolist() == [50]
+    assert H.corner_samples(S).tolist() == [50]
 
 
 def test_strings_are_escaped(evil_report):
