@@ -8,6 +8,8 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from .terrain_plot import plot_terrain_surface
+
 #: One colour per planner, used by every figure.
 PLANNER_COLOURS = {
     "astar": "#1f77b4", "ft-astar": "#ff7f0e", "ft-astar-risk": "#9467bd", "improved-ft-astar": "#d62728",
@@ -15,31 +17,11 @@ PLANNER_COLOURS = {
 }
 
 
-def _surface(ax, X, Y, Z, colour):
-    ax.plot_surface(X, Y, Z, color=colour, alpha=0.35, linewidth=0, shade=True, rstride=1, cstride=1)
-
-
 def draw_obstacles(ax, obstacles, colour="#6b8e9f", n=18):
-    u, v = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(0, np.pi, n // 2 + 1))
+    """Draw each obstacle's own mesh (``n`` segments around curved ones) on a 3-D axis."""
     for ob in obstacles:
-        if ob.kind in ("sphere", "ellipsoid"):
-            r = np.full(3, ob.radius) if ob.kind == "sphere" else np.asarray(ob.radii)
-            c = ob.centre
-            _surface(ax, c[0] + r[0] * np.cos(u) * np.sin(v), c[1] + r[1] * np.sin(u) * np.sin(v),
-                     c[2] + r[2] * np.cos(v), colour)
-        elif ob.kind == "cylinder":
-            t, z = np.meshgrid(np.linspace(0, 2 * np.pi, n), np.linspace(ob.z_min, ob.z_max, 2))
-            _surface(ax, ob.center[0] + ob.radius * np.cos(t), ob.center[1] + ob.radius * np.sin(t), z, colour)
-        elif ob.kind == "box":
-            lo, hi = ob.aabb()
-            for axis in range(3):
-                for val in (lo[axis], hi[axis]):
-                    a, b = [i for i in range(3) if i != axis]
-                    A, B = np.meshgrid([lo[a], hi[a]], [lo[b], hi[b]])
-                    C = np.full_like(A, val)
-                    xyz = [None, None, None]
-                    xyz[axis], xyz[a], xyz[b] = C, A, B
-                    _surface(ax, *xyz, colour)
+        V, T = ob.mesh(n)
+        ax.plot_trisurf(V[:, 0], V[:, 1], V[:, 2], triangles=T, color=colour, alpha=0.35, linewidth=0, shade=True)
 
 
 def plot_scene(world, paths: dict, start=None, goal=None, title: str = "", out_path=None, ax=None, terrain=True):
@@ -50,7 +32,7 @@ def plot_scene(world, paths: dict, start=None, goal=None, title: str = "", out_p
         ax = fig.add_subplot(111, projection="3d")
     draw_obstacles(ax, world.obstacles)
     if terrain and world.terrain is not None:
-        world.terrain.plot_surface(ax)
+        plot_terrain_surface(world.terrain, ax)
     for label, P in paths.items():
         P = np.asarray(P)
         if len(P):

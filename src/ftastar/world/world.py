@@ -238,7 +238,7 @@ def build_world(
     elif spec.terrain is not None:
         from .terrain import terrain_grid
 
-        terrain, grid = terrain_grid(spec, base_dir)
+        terrain, grid = terrain_grid(spec, base_dir, with_field=with_field)
     else:
         grid = VoxelGrid.from_size(spec.size, spec.resolution_xyz, spec.origin, field="world.size",
                                    with_field=with_field)
