@@ -17,6 +17,7 @@ padding of an occupancy array is blocked.  ``interior(a)`` is the unpadded view.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -44,6 +45,21 @@ def _fmt_bytes(n: float) -> str:
     if n >= 2**60:
         return f"{n / 2**60:.3g} EiB"
     return f"{n / 2**30:.1f} GiB"
+
+
+def _product(values) -> float:
+    """Product of a few floats without numpy's overflow warning (inf when it overflows)."""
+    out = 1.0
+    for v in values:
+        out *= float(v)
+    return out
+
+
+def _fmt_log_bytes(log10_bytes: float) -> str:
+    """A byte count given as its base-10 logarithm (so 1e900 bytes can be written)."""
+    if log10_bytes < 21.0:
+        return _fmt_bytes(10.0**log10_bytes)
+    return f"10^{log10_bytes:.0f} bytes"
 
 
 def _fmt_count(shape) -> str:
@@ -99,10 +115,11 @@ class VoxelGrid:
         size = np.asarray(size_m, dtype=np.float64).reshape(3)
         res = np.broadcast_to(np.asarray(resolution_m, dtype=np.float64), (3,)).copy()
         n_f = np.ceil(size / res - 1e-9)
-        if not np.all(np.isfinite(n_f)) or np.any(n_f > MAX_AXIS_VOXELS) or float(np.prod(n_f + 2)) > MAX_VOXELS:
-            need = float(np.prod(n_f + 2)) * bytes_per_voxel(with_field)
-            raise InputError(field, f"a {_fmt_count(n_f)} voxel world needs about {_fmt_bytes(need)} to build and "
-                                    f"search, far beyond this machine; use a coarser resolution or a smaller world")
+        if not np.all(np.isfinite(n_f)) or np.any(n_f > MAX_AXIS_VOXELS) or _product(n_f + 2) > MAX_VOXELS:
+            log_need = sum(math.log10(float(v) + 2.0) for v in n_f) + math.log10(bytes_per_voxel(with_field))
+            raise InputError(field, f"a {_fmt_count(n_f)} voxel world needs about {_fmt_log_bytes(log_need)} to "
+                                    f"build and search, far beyond this machine; use a coarser resolution or a "
+                                    f"smaller world")
         nx, ny, nz = (int(v) for v in n_f)
         return cls(np.asarray(origin_m, dtype=np.float64), res, (nx, ny, nz))
 

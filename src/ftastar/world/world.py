@@ -175,20 +175,36 @@ class World:
                    f"the point is {c:.2f} m clear of the nearest surface)")
         return f"{fmt_point(p)} {why}; {where}"
 
-    def nearest_free(self, p_m, max_radius_vox: int = 64):
-        """Nearest free voxel centre to a point (searching a cube of growing size)."""
-        c = self.grid.world_to_voxel(np.asarray(p_m)[None])[0]
+    def nearest_free(self, p_m, max_radius_vox: int = 64) -> tuple[np.ndarray | None, float]:
+        """Nearest free voxel centre to a point, searching boxes of growing size.
+
+        The box has a half-width of ``r`` of the coarsest voxels (the same number of
+        voxels on every axis of an isotropic grid, more on the finer axes of an
+        anisotropic one), ``r = 2, 4, ... max_radius_vox``; a free centre within
+        that metric radius is the nearest.
+
+        Returns
+        -------
+        (ndarray (3,) or None, float)
+            The centre (metres) and its distance, or ``(None, inf)`` if none was found.
+        """
+        p = np.asarray(p_m, dtype=np.float64)
+        c = self.grid.world_to_voxel(p[None])[0]
         free = VoxelGrid.interior(self.blocked) == 0
+        res = self.grid.resolution
+        shape = np.asarray(self.grid.shape)
         r = 2
         while r <= max_radius_vox:
-            lo = np.maximum(c - r, 0)
-            hi = np.minimum(c + r + 1, self.grid.shape)
+            r_m = r * float(res.max())
+            rad = np.ceil(r_m / res - 1e-9).astype(np.int64)
+            lo = np.clip(c - rad, 0, shape)
+            hi = np.clip(c + rad + 1, 0, shape)
             sub = np.argwhere(free[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]) + lo
             if len(sub):
                 pts = self.grid.voxel_to_world(sub)
-                d = np.linalg.norm(pts - p_m, axis=1)
+                d = np.linalg.norm(pts - p, axis=1)
                 i = int(np.argmin(d))
-                if d[i] <= r * self.grid.resolution.min():
+                if d[i] <= r_m:
                     return pts[i], float(d[i])
             r *= 2
         return None, float("inf")
