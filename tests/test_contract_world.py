@@ -18,7 +18,6 @@ import yaml
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from contract import assert_contract, run_cli
-
 from ftastar.world.grid import VoxelGrid
 from ftastar.world.scenario import scenario_from_dict
 from ftastar.world.world import build_world

@@ -1,5 +1,8 @@
 """World building, scenario validation and bad input."""
 
+import os
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -152,3 +155,84 @@ def test_voxel_map_world_and_clearance(tmp_path):
     assert w.grid.shape == (10, 10, 10)
     # distance from (2.5, 3.5, 3.5) to the wall's face at x = 5 is 2.5 m
     assert w.clearance([[2.5, 3.5, 3.5]])[0] == pytest.approx(2.5)
+
+
+# ------------------------------------------------------------------ obstacles describe themselves
+OBSTACLE_SPECS = [
+    {"type": "sphere", "center": [5.0, 5.0, 5.0], "radius": 3.0},
+    {"type": "box", "min": [2.0, 3.0, 1.0], "max": [8.0, 6.0, 9.0]},
+    {"type": "cylinder", "center": [5.0, 4.0], "radius": 2.5, "z_min": 1.0, "z_max": 7.0},
+    {"type": "ellipsoid", "center": [5.0, 5.0, 5.0], "radii": [4.0, 2.0, 3.0]},
+]
+
+
+@pytest.mark.parametrize("spec", OBSTACLE_SPECS, ids=[s["type"] for s in OBSTACLE_SPECS])
+def test_obstacle_round_trips_through_its_spec(spec):
+    from ftastar.world.obstacles import obstacle_from_spec
+
+    ob = obstacle_from_spec(spec)
+    assert ob.kind == spec["type"]
+    assert ob.to_spec() == spec
+    # the pydantic scenario entry gives the same primitive
+    sc = scenario_from_dict(base(**{"world.obstacles": [spec]}))
+    assert obstacle_from_spec(sc.world.obstacles[0]) == ob
+    assert build_world(sc.world).obstacles == [ob]
+
+
+@pytest.mark.parametrize("spec", OBSTACLE_SPECS, ids=[s["type"] for s in OBSTACLE_SPECS])
+def test_obstacle_volume_matches_its_voxel_count(spec):
+    from ftastar.world.obstacles import obstacle_from_spec
+
+    ob = obstacle_from_spec(spec)
+    g = VoxelGrid.from_size((12, 12, 12), 0.05)
+    xs, ys, zs = (g.axis_centres(a)[tuple(slice(None) if b == a else None for b in range(3))] for a in range(3))
+    counted = float(np.count_nonzero(ob.signed_distance(xs, ys, zs) <= 0)) * 0.05**3
+    assert ob.volume_m3() == pytest.approx(counted, rel=0.01)
+
+
+@pytest.mark.parametrize("spec", OBSTACLE_SPECS, ids=[s["type"] for s in OBSTACLE_SPECS])
+def test_obstacle_mesh_lies_on_its_surface_and_description_names_it(spec):
+    from ftastar.world.obstacles import obstacle_from_spec
+
+    ob = obstacle_from_spec(spec)
+    V, T = ob.mesh()
+    assert T.min() >= 0 and T.max() < len(V) and T.shape[1] == 3
+    on_surface = np.abs(ob.signed_distance(V[:, 0], V[:, 1], V[:, 2]))
+    assert on_surface.max() < 1e-6
+    text = ob.describe()
+    assert text.startswith(spec["type"]) and "\n" not in text
+
+
+def test_unknown_obstacle_type_names_the_field():
+    from ftastar.world.obstacles import obstacle_from_spec
+
+    with pytest.raises(InputError) as e:
+        obstacle_from_spec({"type": "torus"})
+    assert e.value.field == "world.obstacles" and "sphere" in e.value.problem
+
+
+# ------------------------------------------------------------------ generator output unchanged by the refactor
+REFERENCE_SRC = Path(os.environ.get("FTASTAR_REFERENCE_SRC", "/work/main/src"))
+GEN_CASES = [(0, {"check": "endpoints"}), (1, {"density": 0.05, "check": "endpoints"}),
+             (7, {"obstacles": 20, "clutter": 0.5, "check": "endpoints"}),
+             (3, {"size": [80, 60, 40], "shapes": {"cylinder": 2, "box": 1}, "check": "endpoints"})]
+
+
+@pytest.mark.skipif(not (REFERENCE_SRC / "ftastar" / "experiments" / "generator.py").is_file(),
+                    reason="no reference checkout (set FTASTAR_REFERENCE_SRC to another tree's src/)")
+@pytest.mark.parametrize("seed,params", GEN_CASES)
+def test_generated_yaml_is_byte_identical_to_the_reference_tree(seed, params):
+    """The obstacles' own methods replaced the generator's per-kind switches: same YAML, byte for byte."""
+    import json
+    import subprocess
+    import sys
+
+    from ftastar.experiments.generator import generate_scenario, scenario_yaml
+
+    code = ("import json, sys; from ftastar.experiments.generator import generate_scenario, scenario_yaml; "
+            "sys.stdout.write(scenario_yaml(generate_scenario(json.loads(sys.argv[1]), int(sys.argv[2]))))")
+    env = {**os.environ, "PYTHONPATH": str(REFERENCE_SRC)}
+    ref = subprocess.run([sys.executable, "-c", code, json.dumps(params), str(seed)], capture_output=True,
+                         env=env, timeout=300, check=True).stdout.decode()
+    assert ref
+    assert scenario_yaml(generate_scenario(params, seed)) == ref
