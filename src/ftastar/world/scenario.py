@@ -248,6 +248,21 @@ def _format_validation(err: ValidationError) -> InputError:
 
 
 def scenario_from_dict(data: Any, source: str | None = None) -> Scenario:
+    """Validate a scenario given as a dict (the YAML form) into a :class:`Scenario`.
+
+    Parameters
+    ----------
+    data : dict
+        ``name``, ``world`` (size or voxel map or terrain, resolution, obstacles), ``start``
+        and ``goal`` (metres, or ``start_latlon``/``goal_latlon``), ``vehicle``, ``planner``.
+    source : str, optional
+        Where it came from (a file path), for messages and relative data paths.
+
+    Raises
+    ------
+    InputError
+        Naming the first offending field (``world.obstacles[2].radius``) and what is allowed.
+    """
     if not isinstance(data, dict):
         raise InputError(source or "scenario", "a scenario must be a YAML mapping")
     try:
