@@ -5,16 +5,9 @@ w positive up.  See ``docs/vehicle.md``.
 """
 
 from .guidance import PID, ControllerGains, los_course, wrap_to_pi
-from .model import (
-    AUV4DOF,
-    KNOT_M_S,
-    VEHICLES,
-    SteadyTurn,
-    VehicleLimits,
-    make_vehicle,
-    px210,
-    vehicle_from_config,
-)
+from .model import AUV4DOF, KNOT_M_S, SteadyTurn, VehicleLimits
+from .px210 import px210
+from .registry import VEHICLES, make_vehicle, vehicle_from_config
 from .simulate import (
     TrackResult,
     fit_circle,

@@ -53,7 +53,9 @@ from .model import (
     P_XU,
     P_XUD,
     P_XUU,
+    P_YV,
     P_YVD,
+    P_YVV,
     P_ZW,
     P_ZWD,
     P_ZWW,
@@ -245,6 +247,36 @@ def pi_antiwindup(integ, err, ki, unsat, lo, hi, dt):
     if unsat < lo and ki * err < 0.0:
         return integ
     return integ + err * dt
+
+
+@njit(cache=True)
+def steady_sideslip(p, u, r, r_lim):
+    """Sideslip angle ``atan2(v, u)`` (rad) of the steady turn at surge ``u`` and yaw rate ``r``.
+
+    ``r`` is clipped to ``+-r_lim``.  Steady sway of eq. 8:
+    ``Y_v v + Y_vv |v| v = T_v - m_u u r`` with ``T_v`` the sway autopilot's
+    centripetal feed-forward ``m_u u r`` clipped to ``T_v_max`` (0 when
+    underactuated), so the vehicle skids outwards by what the thrusters cannot
+    cancel.
+    """
+    if r > r_lim:
+        r = r_lim
+    elif r < -r_lim:
+        r = -r_lim
+    cent = (p[P_M] + p[P_XUD]) * u * r
+    lim = p[P_TV_MAX]
+    tv = min(max(cent, -lim), lim)
+    f = tv - cent
+    af = abs(f)
+    if af == 0.0:
+        return 0.0
+    lin = p[P_YV]
+    quad = p[P_YVV]
+    if quad > 0.0:
+        vv = 2.0 * af / (lin + math.sqrt(lin * lin + 4.0 * quad * af))
+    else:
+        vv = af / lin
+    return math.atan2(math.copysign(vv, f), u)
 
 
 @njit(cache=True)

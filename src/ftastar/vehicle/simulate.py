@@ -38,6 +38,7 @@ from .guidance import (
     project_on_path,
     segment_distance2,
     speed_control,
+    steady_sideslip,
     sway_control,
     wrap_to_pi,
 )
@@ -86,6 +87,25 @@ def _prepare_path(path_xyz) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndar
         chi = chi[nxt]
     gamma = np.arctan2(d[:, 2], dh)
     return path, s_cum, np.ascontiguousarray(chi), np.ascontiguousarray(gamma)
+
+
+def path_curvature(s_cum: np.ndarray, seg_chi: np.ndarray, window_m: float) -> np.ndarray:
+    """Signed horizontal curvature (1/m) of each segment, averaged over ``window_m`` of arc length.
+
+    The tangent angle is unwrapped along the path and differenced across a
+    centred window: an arc of radius R gives 1/R, a straight leg exactly 0, a
+    sharp corner of angle A is spread to A / window_m.
+    """
+    mid = 0.5 * (s_cum[:-1] + s_cum[1:])
+    if len(mid) < 2:
+        return np.zeros(len(seg_chi))
+    chi = np.unwrap(seg_chi)
+    half = 0.5 * float(window_m)
+    lo = np.maximum(mid - half, mid[0])
+    hi = np.minimum(mid + half, mid[-1])
+    span = hi - lo
+    dchi = np.interp(hi, mid, chi) - np.interp(lo, mid, chi)
+    return np.ascontiguousarray(np.where(span > 1e-9, dchi / np.maximum(span, 1e-9), 0.0))
 
 
 @njit(cache=True)
@@ -155,7 +175,7 @@ def polyline_distance(points, path_xyz) -> np.ndarray:
 # the compiled closed loop
 # ---------------------------------------------------------------------------
 @njit(cache=True)
-def _track_kernel(p, g, path, s_cum, seg_chi, seg_gamma, x0, dt, n_steps, goal_tol, div_lim, stride):
+def _track_kernel(p, g, path, s_cum, seg_chi, seg_gamma, seg_kappa, x0, dt, n_steps, goal_tol, div_lim, stride):
     nseg = path.shape[0] - 1
     s_total = s_cum[nseg]
     n_rec_max = n_steps // stride + 2
@@ -230,8 +250,8 @@ def _track_kernel(p, g, path, s_cum, seg_chi, seg_gamma, x0, dt, n_steps, goal_t
                 z_p = path[k, 2] + tp * (path[k + 1, 2] - path[k, 2])
                 gam_p = seg_gamma[k]
             beta = 0.0
-            if g[G_BETA_COMP] > 0.0 and u > 0.2:
-                beta = math.atan2(v, u)
+            if g[G_BETA_COMP] > 0.0 and u > 0.2 and not homing:
+                beta = steady_sideslip(p, u, u * seg_kappa[k], g[G_R_LIM])
             psi_d = wrap_to_pi(chi_d - beta)
             if first:
                 psi_d_prev = psi_d
@@ -477,7 +497,8 @@ def simulate_tracking(
     x0 = _initial_state(vehicle, path, seg_chi, initial_state, initial_speed_m_s if initial_speed_m_s is not None
                         else gains.speed_m_s)
     t, x, tau, s, status, t_goal, energy = _track_kernel(
-        vehicle.params_array(), gains.as_array(), path, s_cum, seg_chi, seg_gamma, x0,
+        vehicle.params_array(), gains.as_array(), path, s_cum, seg_chi, seg_gamma,
+        path_curvature(s_cum, seg_chi, gains.lookahead_m), x0,
         float(dt), n_steps, float(goal_tolerance_m), float(divergence_limit_m), int(record_every),
     )
     pos = np.ascontiguousarray(x[:, :3])
