@@ -46,9 +46,9 @@ from numba import njit
 from ..errors import InputError
 from ..numba_cache import key_cache_on_sources
 
-# The compiled loop in simulate.py inlines functions of model.py and guidance.py: key the
-# numba cache of every kernel of this package on all three files (ftastar.numba_cache).
-key_cache_on_sources(__file__, ("model.py", "guidance.py", "simulate.py"))
+# The compiled loops (loop.py, manoeuvres.py, simulate.py) inline functions of model.py and
+# guidance.py: key the numba cache of every kernel of this package on all of these files.
+key_cache_on_sources(__file__, ("model.py", "guidance.py", "loop.py", "manoeuvres.py", "simulate.py"))
 
 #: One international knot in m/s.
 KNOT_M_S = 1852.0 / 3600.0
