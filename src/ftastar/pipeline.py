@@ -30,8 +30,10 @@ class Setup:
 def vehicle_from_spec(spec):
     """The vehicle model named by a scenario's ``vehicle`` section, with overrides."""
     from .vehicle import make_vehicle
+    from .vehicle.guidance import controller_settings
 
     extra = {k: v for k, v in (spec.model_extra or {}).items()}
+    controller_settings(extra.pop("controller", None))  # vehicle.controller: checked here, used by track
     try:
         return make_vehicle(spec.model, **extra)
     except InputError as err:
