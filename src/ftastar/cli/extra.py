@@ -9,27 +9,19 @@ from pathlib import Path
 
 def cmd_track(args) -> int:
     from ..pipeline import prepare, result_json, run
-    from ..vehicle import simulate_tracking
-    from .main import EXIT_NO_PATH, EXIT_OK, EXIT_TRACK, _params, _print_summary
+    from ..vehicle.report import check_goal_tolerance, fly_plan, summary_line, track_exit_code, track_summary, write_track_files
+    from .main import _params, _print_summary
 
     t0 = time.perf_counter()
+    check_goal_tolerance(args.goal_tolerance)
     setup = prepare(args.scenario, seed=args.seed)
     planners = args.planner or [setup.scenario.planner.name]
     runs = {}
     for name in planners:
         result, metrics = run(setup, name, _params(args.param) if len(planners) == 1 else None)
         plan = result_json(setup, result, metrics, with_samples=False)
-        if not result.found:
-            runs[name] = (result, None, {"planner": name, "reached_goal": False, "reason": "no path", "plan": plan})
-            continue
-        # fly at the speed the path was planned for (slower when the planner had to turn tighter)
-        speed = result.stats.get("planned_speed_m_s")
-        tr = simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
-                               goal_tolerance_m=args.goal_tolerance, speed_m_s=speed)
-        obj = tr.to_dict()
-        obj["planner"] = name
-        obj["plan"] = plan
-        runs[name] = (result, tr, obj)
+        tr = fly_plan(setup, result, args.goal_tolerance) if result.found else None
+        runs[name] = (result, tr, track_summary(name, tr, plan))
     main_name = planners[0]
     result, tr, obj = runs[main_name]
     obj["process_time_s"] = time.perf_counter() - t0
@@ -38,19 +30,14 @@ def cmd_track(args) -> int:
     if args.json:
         print(json.dumps(obj, allow_nan=False))
     else:
-        for n, (_, t, o) in runs.items():
+        for _n, (_, t, o) in runs.items():
             _print_summary({**o["plan"], "process_time_s": obj["process_time_s"]})
             if t is None:
                 continue
-            print(f"  flown: {'reached goal' if o['reached_goal'] else 'FAILED (' + str(o['reason']) + ')'}"
-                  f"   time {o['time_to_goal_s'] or float('nan'):.1f} s   max cross-track {o['max_cross_track_error_m']:.2f} m"
-                  f"   rms {o['rms_cross_track_error_m']:.2f} m   min clearance flown "
-                  f"{o['min_clearance_flown_m'] if o['min_clearance_flown_m'] is not None else float('nan'):.2f} m"
-                  f"   energy {o['energy_j']:.0f} J")
+            print(summary_line(o))
     if args.out:
         out = Path(args.out)
-        out.mkdir(parents=True, exist_ok=True)
-        (out / "track.json").write_text(json.dumps(obj, indent=1, allow_nan=False))
+        write_track_files(out, obj, {n: t for n, (_, t, _) in runs.items() if t is not None}, main=main_name)
         from ..viz.tracking import plot_tracking
 
         plot_tracking(setup, {n: (r, t) for n, (r, t, _) in runs.items() if t is not None}, out)
@@ -59,9 +46,7 @@ def cmd_track(args) -> int:
 
         write_report(args.html, setup, {n: (r, o["plan"]) for n, (r, _, o) in runs.items()},
                      flown={n: t for n, (_, t, _) in runs.items() if t is not None})
-    if not result.found:
-        return EXIT_NO_PATH
-    return EXIT_OK if obj["reached_goal"] else EXIT_TRACK
+    return track_exit_code(result.found, obj)
 
 
 def add_commands(sub) -> None:
