@@ -32,7 +32,7 @@ controller gains as a float64 vector (:meth:`ControllerGains.as_array`, ``G_*``)
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 from numba import njit
@@ -83,6 +83,10 @@ G_BETA_COMP = 17
 N_GAINS = 18
 
 
+_POSITIVE_GAINS = ("lookahead_m", "window_m", "speed_m_s", "wn_yaw", "zeta_yaw", "wn_speed", "wn_heave", "wn_sway",
+                   "rate_filter_s")
+
+
 @dataclass(frozen=True)
 class ControllerGains:
     """Guidance and autopilot tuning.  Build with :meth:`for_vehicle`.
@@ -107,20 +111,49 @@ class ControllerGains:
     heave_speed_limit_m_s: float = 0.0  # set by for_vehicle: steady heave speed at 90 % T_w_max
     slowdown_m: float = 0.0  # > 0: ramp the speed down over the last slowdown_m of path
     min_speed_m_s: float = 0.3
+    #: heading command ``psi_d = chi_d - beta_ss``: the steady sideslip of eq. 8 for the turn rate the path's
+    #: curvature asks for at the current speed (0 on straight legs); False commands ``psi_d = chi_d``
     sideslip_compensation: bool = True
 
     def __post_init__(self) -> None:
         for name, val in asdict(self).items():
+            where = f"vehicle.controller.{name}"
             if name == "sideslip_compensation":
+                if not isinstance(val, (bool, np.bool_)):
+                    raise InputError(where, f"must be true or false, got {val!r}")
                 continue
-            if isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-                raise InputError(f"controller.{name}", f"must be a finite number, got {val!r}")
-            positive = name in ("lookahead_m", "window_m", "speed_m_s", "wn_yaw", "zeta_yaw", "wn_speed",
-                                "wn_heave", "wn_sway", "rate_filter_s")
+            if isinstance(val, (bool, np.bool_)) or not isinstance(val, (int, float, np.integer, np.floating)) \
+                    or not math.isfinite(val):
+                raise InputError(where, f"must be a finite number, got {val!r}")
+            positive = name in _POSITIVE_GAINS
             if positive and not val > 0:
-                raise InputError(f"controller.{name}", f"must be > 0, got {val!r}")
+                raise InputError(where, f"must be > 0, got {val!r}")
             if not positive and val < 0:
-                raise InputError(f"controller.{name}", f"must be >= 0, got {val!r}")
+                raise InputError(where, f"must be >= 0, got {val!r}")
+            object.__setattr__(self, name, float(val))
+
+    @classmethod
+    def from_settings(cls, vehicle: AUV4DOF, settings: dict | None = None, *,
+                      speed_m_s: float | None = None) -> ControllerGains:
+        """Default tuning for ``vehicle`` with a scenario's ``vehicle.controller`` mapping applied.
+
+        Parameters
+        ----------
+        vehicle : AUV4DOF
+        settings : dict, optional
+            Field names of this class (all but ``speed_m_s``, which the track
+            command sets from the planned speed) and values.
+        speed_m_s : float, optional
+            Commanded surge speed, m/s; default the vehicle's cruise speed.
+
+        Raises
+        ------
+        InputError
+            Naming ``vehicle.controller.<key>`` for an unknown key or a bad value.
+        """
+        kw = controller_settings(settings)
+        lookahead = kw.pop("lookahead_m", None)
+        return cls.for_vehicle(vehicle, lookahead_m=lookahead, speed_m_s=speed_m_s, **kw)
 
     @classmethod
     def for_vehicle(
@@ -163,6 +196,47 @@ class ControllerGains:
         g[G_U_MIN] = min(self.min_speed_m_s, self.speed_m_s)
         g[G_BETA_COMP] = 1.0 if self.sideslip_compensation else 0.0
         return g
+
+
+#: ControllerGains fields a scenario may set under ``vehicle: {controller: {...}}``.
+CONTROLLER_SETTINGS = tuple(f.name for f in fields(ControllerGains) if f.name != "speed_m_s")
+
+
+def controller_settings(section) -> dict:
+    """Validated controller settings from a scenario's ``vehicle.controller`` mapping.
+
+    Parameters
+    ----------
+    section : dict or None
+        ``{field: value}`` with fields from :data:`CONTROLLER_SETTINGS`.
+
+    Returns
+    -------
+    dict
+        The settings; values are checked for type here and for range when the
+        :class:`ControllerGains` is built.
+
+    Raises
+    ------
+    InputError
+        Naming ``vehicle.controller`` (not a mapping) or ``vehicle.controller.<key>``.
+    """
+    if section is None:
+        return {}
+    if not isinstance(section, dict):
+        raise InputError("vehicle.controller", f"must be a mapping of controller settings, got {type(section).__name__}")
+    out = {}
+    for key, val in section.items():
+        where = f"vehicle.controller.{key}"
+        if key not in CONTROLLER_SETTINGS:
+            raise InputError(where, f"unknown controller setting; valid keys: {', '.join(CONTROLLER_SETTINGS)}")
+        if key == "sideslip_compensation":
+            if not isinstance(val, bool):
+                raise InputError(where, f"must be true or false, got {val!r}")
+        elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
+            raise InputError(where, f"must be a finite number, got {val!r}")
+        out[key] = val
+    return out
 
 
 # ---------------------------------------------------------------------------

@@ -6,6 +6,7 @@ from collections.abc import Callable
 from dataclasses import fields
 
 from ..errors import InputError
+from .guidance import controller_settings
 from .model import AUV4DOF
 from .px210 import px210
 
@@ -50,7 +51,9 @@ def vehicle_from_config(section: dict | None) -> AUV4DOF:
     """Vehicle from a scenario ``vehicle:`` mapping: ``{model: px210, <field>: value, ...}``.
 
     ``model`` (alias ``name``) selects the registry entry (default ``px210``);
-    every other key is passed to :func:`make_vehicle`.
+    ``controller`` holds controller settings (checked here, see
+    :func:`~ftastar.vehicle.guidance.controller_settings`); every other key is
+    passed to :func:`make_vehicle`.
     """
     if section is None:
         return make_vehicle()
@@ -60,4 +63,5 @@ def vehicle_from_config(section: dict | None) -> AUV4DOF:
     if "model" in cfg and "name" in cfg:
         raise InputError("vehicle.model", "give either 'model' or 'name', not both")
     model = cfg.pop("model", cfg.pop("name", "px210"))
+    controller_settings(cfg.pop("controller", None))  # validated here, used by the track command
     return make_vehicle(model, **cfg)
