@@ -87,6 +87,23 @@ _POSITIVE_GAINS = ("lookahead_m", "window_m", "speed_m_s", "wn_yaw", "zeta_yaw",
                    "rate_filter_s")
 
 
+def _checked_setting(name: str, val):
+    """``val`` checked as the value of ControllerGains field ``name`` (InputError naming it)."""
+    where = f"vehicle.controller.{name}"
+    if name == "sideslip_compensation":
+        if not isinstance(val, (bool, np.bool_)):
+            raise InputError(where, f"must be true or false, got {val!r}")
+        return bool(val)
+    if isinstance(val, (bool, np.bool_)) or not isinstance(val, (int, float, np.integer, np.floating)) \
+            or not math.isfinite(val):
+        raise InputError(where, f"must be a finite number, got {val!r}")
+    if name in _POSITIVE_GAINS and not val > 0:
+        raise InputError(where, f"must be > 0, got {val!r}")
+    if name not in _POSITIVE_GAINS and val < 0:
+        raise InputError(where, f"must be >= 0, got {val!r}")
+    return float(val)
+
+
 @dataclass(frozen=True)
 class ControllerGains:
     """Guidance and autopilot tuning.  Build with :meth:`for_vehicle`.
@@ -117,20 +134,7 @@ class ControllerGains:
 
     def __post_init__(self) -> None:
         for name, val in asdict(self).items():
-            where = f"vehicle.controller.{name}"
-            if name == "sideslip_compensation":
-                if not isinstance(val, (bool, np.bool_)):
-                    raise InputError(where, f"must be true or false, got {val!r}")
-                continue
-            if isinstance(val, (bool, np.bool_)) or not isinstance(val, (int, float, np.integer, np.floating)) \
-                    or not math.isfinite(val):
-                raise InputError(where, f"must be a finite number, got {val!r}")
-            positive = name in _POSITIVE_GAINS
-            if positive and not val > 0:
-                raise InputError(where, f"must be > 0, got {val!r}")
-            if not positive and val < 0:
-                raise InputError(where, f"must be >= 0, got {val!r}")
-            object.__setattr__(self, name, float(val))
+            object.__setattr__(self, name, _checked_setting(name, val))
 
     @classmethod
     def from_settings(cls, vehicle: AUV4DOF, settings: dict | None = None, *,
@@ -213,8 +217,7 @@ def controller_settings(section) -> dict:
     Returns
     -------
     dict
-        The settings; values are checked for type here and for range when the
-        :class:`ControllerGains` is built.
+        The settings, each checked for type and range.
 
     Raises
     ------
@@ -227,15 +230,10 @@ def controller_settings(section) -> dict:
         raise InputError("vehicle.controller", f"must be a mapping of controller settings, got {type(section).__name__}")
     out = {}
     for key, val in section.items():
-        where = f"vehicle.controller.{key}"
         if key not in CONTROLLER_SETTINGS:
-            raise InputError(where, f"unknown controller setting; valid keys: {', '.join(CONTROLLER_SETTINGS)}")
-        if key == "sideslip_compensation":
-            if not isinstance(val, bool):
-                raise InputError(where, f"must be true or false, got {val!r}")
-        elif isinstance(val, bool) or not isinstance(val, (int, float)) or not math.isfinite(val):
-            raise InputError(where, f"must be a finite number, got {val!r}")
-        out[key] = val
+            raise InputError(f"vehicle.controller.{key}",
+                             f"unknown controller setting; valid keys: {', '.join(CONTROLLER_SETTINGS)}")
+        out[key] = _checked_setting(key, val)
     return out
 
 
