@@ -245,3 +245,23 @@ def test_bad_controller_settings_name_the_key(section, field):
     assert info.value.field == field
     with pytest.raises(InputError, match=field.replace(".", r"\.")):
         vehicle_from_config({"model": "px210", "controller": section})
+
+
+def test_track_out_writes_the_trajectory_csv(tmp_path):
+    from contract import run_cli
+
+    scen = {"name": "open", "world": {"size": [80, 40, 20], "resolution": 1.0, "obstacles": []},
+            "start": [10, 12, 10], "goal": [70, 28, 10], "vehicle": {"model": "px210"},
+            "planner": {"name": "astar"}}
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump(scen))
+    out = tmp_path / "o"
+    proc = run_cli(["track", str(p), "--out", str(out), "--goal-tolerance", "3"])
+    assert proc.returncode in (EXIT_OK, EXIT_TRACK), proc.stderr.decode()
+    obj = json.loads((out / "track.json").read_text())
+    assert track_exit_code(True, obj) == proc.returncode
+    data = np.genfromtxt(out / "trajectory.csv", delimiter=",", names=True)
+    assert data.dtype.names == TRAJECTORY_COLUMNS
+    assert data["t_s"][0] == 0.0 and data["t_s"][-1] == pytest.approx(obj["sim_time_s"])
+    assert data["cross_track_m"].max() == pytest.approx(obj["max_cross_track_error_m"])
+    assert not list(out.glob("*.part*"))
