@@ -46,6 +46,8 @@ def main() -> None:
           f"(target <= 1000 ms)")
     print(f"reached goal           : {res.reached_goal} (t = {res.time_to_goal_s:.1f} s)")
     print(f"cross-track error      : max {res.max_cross_track_error_m:.3f} m, rms {res.rms_cross_track_error_m:.3f} m")
+    print(f"yaw-rate saturation    : {res.max_yaw_rate_saturation_s:.1f} s; heading oscillation on settled straight "
+          f"legs: {res.heading_oscillation_deg:.3f} deg (nan: none)")
 
 
 if __name__ == "__main__":

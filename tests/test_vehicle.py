@@ -366,3 +366,18 @@ def test_controller_gains_validation(auv):
         simulate_tracking(auv, np.zeros((5, 2)))
     with pytest.raises(ValueError, match="path_xyz"):
         simulate_tracking(auv, np.zeros((5, 3)))  # no two distinct points
+
+
+def test_numba_cache_stamp_covers_every_listed_source(tmp_path):
+    import os
+
+    from ftastar.numba_cache import key_cache_on_sources, sources_stamp
+
+    (tmp_path / "kernels.py").write_text("x = 1\n")
+    (tmp_path / "helpers.py").write_text("y = 1\n")
+    assert key_cache_on_sources(str(tmp_path / "kernels.py"), ("kernels.py", "helpers.py"))
+    before = sources_stamp(str(tmp_path))
+    assert sources_stamp(str(tmp_path)) == before
+    (tmp_path / "helpers.py").write_text("y = 22\n")  # an edit of an inlined file, not of the kernel's own
+    os.utime(tmp_path / "helpers.py", ns=(1, 1))
+    assert sources_stamp(str(tmp_path)) != before

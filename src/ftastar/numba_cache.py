@@ -65,7 +65,9 @@ def _locator_bases() -> tuple[list[Any], list[type]] | None:
     try:
         from numba.core import caching
 
-        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+        impl = getattr(caching, "CacheImpl", None) or getattr(caching, "_CacheImpl", None)
+        if impl is None:
+            return None
         classes = impl._locator_classes
         bases = [b for b in (getattr(caching, "UserProvidedCacheLocator", None)
                              or getattr(caching, "_UserProvidedCacheLocator", None),
@@ -77,7 +79,7 @@ def _locator_bases() -> tuple[list[Any], list[type]] | None:
 
 
 def _make_locator(base: type) -> type:
-    class _Locator(base):  # type: ignore[misc, valid-type]
+    class _Locator(base):
         _ftastar_sources = True
 
         def get_source_stamp(self):
