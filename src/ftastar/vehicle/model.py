@@ -486,3 +486,16 @@ class AUV4DOF:
                     f"unknown vehicle parameter; valid keys: {', '.join(sorted(valid))}",
                 )
         return replace(self, **overrides)
+
+
+_MOVED = {"px210": "px210", "RHO_SEAWATER": "px210", "VEHICLES": "registry", "make_vehicle": "registry",
+          "vehicle_from_config": "registry"}
+
+
+def __getattr__(name: str):
+    """Names that moved to ``px210.py`` / ``registry.py`` stay importable from here (lazily: no cycle)."""
+    if name in _MOVED:
+        import importlib
+
+        return getattr(importlib.import_module(f"{__package__}.{_MOVED[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
