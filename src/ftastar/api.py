@@ -155,7 +155,9 @@ def track(scenario: ScenarioLike | Setup | Plan, planner: str | None = None, *, 
     """Plan a scenario (or take a plan) and fly it on the scenario's vehicle.
 
     The vehicle flies at the speed the path was planned for (a smoothing planner may
-    have slowed down to turn tighter).
+    have slowed down to turn tighter) with the scenario's controller settings
+    (``vehicle: {controller: ...}``).  Arrival is judged at the goal plane; a collision
+    (flown clearance below 0) is a failure (``flight.track.reason``).
 
     Parameters
     ----------
@@ -166,15 +168,13 @@ def track(scenario: ScenarioLike | Setup | Plan, planner: str | None = None, *, 
     goal_tolerance_m : float
         Arrival distance, metres.
     """
-    from .vehicle import simulate_tracking
+    from .vehicle.report import check_goal_tolerance, fly_plan
 
+    tol = check_goal_tolerance(goal_tolerance_m, "goal_tolerance_m")
     p = scenario if isinstance(scenario, Plan) else plan(scenario, planner, seed=seed, **params)
     if not p.found:
         return Flight(p, None)
-    setup = p.setup
-    tr = simulate_tracking(setup.vehicle, p.result.samples, clearance_fn=setup.world.clearance,
-                           goal_tolerance_m=goal_tolerance_m, speed_m_s=p.result.stats.get("planned_speed_m_s"))
-    return Flight(p, tr)
+    return Flight(p, fly_plan(p.setup, p.result, tol, option="goal_tolerance_m"))
 
 
 __all__ = ["Flight", "Plan", "load_scenario", "plan", "scenario_from_dict", "track"]

@@ -8,8 +8,8 @@ import time
 from pathlib import Path
 from typing import Any
 
-from ..errors import EXIT_NO_PATH, EXIT_OK, EXIT_TRACK, InputError
-from ..outputs import atomic_path, write_text
+from ..errors import InputError
+from ..outputs import atomic_path
 from .common import (
     add_help_params,
     add_quiet,
@@ -41,7 +41,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--goal-tolerance", type=float_value(positive=True), default=2.0, metavar="M",
                    help="distance to the goal that counts as reached, m (finite, > 0; default 2)")
     s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
-    s.add_argument("--out", metavar="DIR", help="directory for track.json and plots")
+    s.add_argument("--out", metavar="DIR", help="directory for track.json, trajectory.csv and plots")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
     add_help_params(s)
     add_quiet(s)
@@ -53,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     """Plan and fly; exit 0 when the goal was reached, 3 with no path, 4 when the vehicle failed."""
     from ..pipeline import prepare, result_json
     from ..pipeline import run as run_planner
-    from ..vehicle import AUV4DOF, simulate_tracking
+    from ..vehicle.report import fly_plan, summary_line, track_exit_code, track_summary, write_track_files
 
     if args.param and args.planner and len(args.planner) > 1:
         raise InputError("--param", f"applies to a single --planner; got {len(args.planner)} planners "
@@ -61,7 +61,8 @@ def run(args: argparse.Namespace) -> int:
     if args.help_params:
         return print_help_params(args)
     params = parse_params(args.param)
-    check_dir_option(args.out, "--out", ("track.json", "tracking_3d.png", "heading.png", "cross_track.png"))
+    check_dir_option(args.out, "--out", ("track.json", "trajectory.csv", "tracking_3d.png", "heading.png",
+                                         "cross_track.png"))
     check_file_option(args.html, "--html")
     t0 = time.perf_counter()
     setup = prepare(args.scenario, seed=args.seed)
@@ -70,18 +71,9 @@ def run(args: argparse.Namespace) -> int:
     for name in planners:
         result, metrics = run_planner(setup, name, params if len(planners) == 1 else None)
         plan = result_json(setup, result, metrics, with_samples=False)
-        if not result.found:
-            runs[name] = (result, None, {"planner": name, "reached_goal": False, "reason": "no path", "plan": plan})
-            continue
-        # fly at the speed the path was planned for (slower when the planner had to turn tighter)
-        speed = result.stats.get("planned_speed_m_s")
-        assert isinstance(setup.vehicle, AUV4DOF)
-        tr = simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
-                               goal_tolerance_m=args.goal_tolerance, speed_m_s=speed)
-        obj = tr.to_dict()
-        obj["planner"] = name
-        obj["plan"] = plan
-        runs[name] = (result, tr, obj)
+        # flown at the speed the path was planned for, with the scenario's controller settings
+        tr = fly_plan(setup, result, args.goal_tolerance) if result.found else None
+        runs[name] = (result, tr, track_summary(name, tr, plan))
     main_name = planners[0]
     result, tr, obj = runs[main_name]
     obj["process_time_s"] = time.perf_counter() - t0
@@ -94,16 +86,11 @@ def run(args: argparse.Namespace) -> int:
             print_summary({**o["plan"], "process_time_s": obj["process_time_s"]})
             if t is None:
                 continue
-            print(f"  flown: {'reached goal' if o['reached_goal'] else 'FAILED (' + str(o['reason']) + ')'}"
-                  f"   time {o['time_to_goal_s'] or float('nan'):.1f} s   max cross-track "
-                  f"{o['max_cross_track_error_m']:.2f} m   rms {o['rms_cross_track_error_m']:.2f} m   "
-                  "min clearance flown "
-                  f"{o['min_clearance_flown_m'] if o['min_clearance_flown_m'] is not None else float('nan'):.2f} m"
-                  f"   energy {o['energy_j']:.0f} J")
+            print(summary_line(o))
     wrote: list[Path] = []
     if args.out:
         out = output_dir(args.out, "--out")
-        wrote.append(write_text(out / "track.json", json.dumps(obj, indent=1, allow_nan=False), "--out"))
+        wrote += write_track_files(out, obj, {n: t for n, (_, t, _) in runs.items() if t is not None}, main=main_name)
         from ..viz.tracking import plot_tracking
 
         with staging_dir(out, "--out") as stage:
@@ -118,6 +105,4 @@ def run(args: argparse.Namespace) -> int:
         wrote.append(Path(args.html))
     if wrote and chatty(args):
         print("wrote " + ", ".join(str(p) for p in wrote))
-    if not result.found:
-        return EXIT_NO_PATH
-    return EXIT_OK if obj["reached_goal"] else EXIT_TRACK
+    return track_exit_code(result.found, obj)

@@ -37,96 +37,21 @@ parameters as a float64 vector (:meth:`AUV4DOF.params_array`, indices ``P_*``).
 
 from __future__ import annotations
 
-import functools
-import hashlib
 import math
-import os
-from collections.abc import Callable
 from dataclasses import asdict, dataclass, fields, replace
 
 import numpy as np
 from numba import njit
 
 from ..errors import InputError
+from ..numba_cache import key_cache_on_sources
 
-# ---------------------------------------------------------------------------
-# numba on-disk cache keyed on all kernel sources
-# ---------------------------------------------------------------------------
-# numba invalidates a cached function only when *its own* source file changes.
-# The compiled loop in simulate.py inlines functions of model.py and guidance.py,
-# so an edit there would silently leave a stale simulate kernel on disk.  The
-# locators below (tried before numba's own, for files of this directory only)
-# stamp every vehicle kernel with a hash of all three files.  If numba's
-# internals differ, nothing is installed and numba's default applies.
-_HERE = os.path.dirname(os.path.abspath(__file__))
-_KERNEL_SOURCES = ("model.py", "guidance.py", "simulate.py")
-
-
-@functools.cache
-def _sources_hash(stats: tuple) -> bytes:
-    h = hashlib.sha256()
-    for name in _KERNEL_SOURCES:
-        try:
-            with open(os.path.join(_HERE, name), "rb") as fh:
-                h.update(fh.read())
-        except OSError:
-            h.update(b"missing:" + name.encode())
-    return h.digest()
-
-
-def _kernel_sources_stamp() -> bytes:
-    stats = []
-    for name in _KERNEL_SOURCES:
-        try:
-            st = os.stat(os.path.join(_HERE, name))
-            stats.append((name, st.st_mtime_ns, st.st_size))
-        except OSError:
-            stats.append((name, 0, 0))
-    return _sources_hash(tuple(stats))
-
-
-def _install_cache_locators() -> None:
-    try:
-        from numba.core import caching
-
-        impl = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-        classes = impl._locator_classes
-        bases = [b for b in (getattr(caching, "UserProvidedCacheLocator", None)
-                             or getattr(caching, "_UserProvidedCacheLocator", None),
-                             getattr(caching, "InTreeCacheLocator", None)
-                             or getattr(caching, "_InTreeCacheLocator", None)) if b is not None]
-    except Exception:  # pragma: no cover - other numba versions
-        return
-    if any(getattr(c, "_ftastar_vehicle", False) for c in classes):
-        return
-    made = []
-    for base in bases:
-        def _make(base=base):
-            class _Locator(base):
-                _ftastar_vehicle = True
-
-                def get_source_stamp(self):
-                    return _kernel_sources_stamp()
-
-                @classmethod
-                def from_function(cls, py_func, py_file):
-                    if os.path.dirname(os.path.abspath(py_file)) != _HERE:
-                        return None
-                    return super().from_function(py_func, py_file)
-
-            _Locator.__name__ = "FtastarVehicle" + base.__name__.lstrip("_")
-            return _Locator
-
-        made.append(_make())
-    classes[0:0] = made
-
-
-_install_cache_locators()
+# The compiled loops (loop.py, manoeuvres.py, simulate.py) inline functions of model.py and
+# guidance.py: key the numba cache of every kernel of this package on all of these files.
+key_cache_on_sources(__file__, ("model.py", "guidance.py", "loop.py", "manoeuvres.py", "simulate.py"))
 
 #: One international knot in m/s.
 KNOT_M_S = 1852.0 / 3600.0
-#: Sea-water density used for every derived coefficient (Fossen's simulator value).
-RHO_SEAWATER = 1026.0
 
 # ---------------------------------------------------------------------------
 # Parameter vector layout for the compiled kernels
@@ -563,162 +488,14 @@ class AUV4DOF:
         return replace(self, **overrides)
 
 
-# ---------------------------------------------------------------------------
-# PX-210 (Xu et al. 2024): 70 kg, 0-4 kn.  Derivation in docs/vehicle.md.
-# ---------------------------------------------------------------------------
-#: Reference vehicle: REMUS 100 as modelled in Fossen's Python Vehicle Simulator
-#: (``remus100.py``: L = 1.6 m, D = 0.19 m, 31.9 kg).
-REF_LENGTH_M = 1.6
-REF_DIAMETER_M = 0.19
-REF_MASS_KG = 31.9
-PX210_MASS_KG = 70.0
-#: Axial drag coefficient on frontal area (REMUS, Prestero 2001 / Sgarioto 2006 coefficient set).
-CD_AXIAL = 0.2
-#: 2-D cross-flow drag coefficient of a circular section (Hoerner 1965; Fossen's ``Hoerner(B, 2T)`` at B/2T = 0.5).
-CD_CROSSFLOW = 1.2
-#: Low-speed linear-damping time constants (Fossen ``remus100.py``): surge, sway, heave, yaw.
-T_SURGE_S, T_SWAY_S, T_HEAVE_S, T_YAW_S = 20.0, 20.0, 20.0, 5.0
-#: Tail rudder of Fossen's REMUS model: area 0.10 x 0.05 m^2 (scaled by lambda^2), C_L,delta = 0.5, +-30 deg, at x = -L/2.
-RUDDER_AREA_REF_M2 = 0.10 * 0.05
-RUDDER_CL_DELTA = 0.5
-RUDDER_MAX_RAD = math.radians(30.0)
-PX210_MAX_SPEED_M_S = 4.0 * KNOT_M_S
-PX210_CRUISE_SPEED_M_S = 3.0 * KNOT_M_S
-#: Reverse thrust of a fixed-pitch propeller, fraction of forward (assumption, docs/vehicle.md).
-REVERSE_THRUST_FRACTION = 0.5
-#: Heave (and, fully actuated, sway) authority: two thrusters rated like the main one (assumption).
-AUX_THRUST_FACTOR = 2.0
+_MOVED = {"px210": "px210", "RHO_SEAWATER": "px210", "VEHICLES": "registry", "make_vehicle": "registry",
+          "vehicle_from_config": "registry"}
 
 
-def _lamb_k_factors(a: float, b: float) -> tuple[float, float, float]:
-    """Lamb's k-factors (k1, k2, k') of a prolate spheroid, semi-axes a > b (Fossen 2021, sec. 8.4.2)."""
-    e = math.sqrt(1.0 - (b / a) ** 2)
-    lg = math.log((1.0 + e) / (1.0 - e))
-    alpha0 = 2.0 * (1.0 - e * e) / e**3 * (0.5 * lg - e)
-    beta0 = 1.0 / e**2 - (1.0 - e * e) / (2.0 * e**3) * lg
-    k1 = alpha0 / (2.0 - alpha0)
-    k2 = beta0 / (2.0 - beta0)
-    kp = e**4 * (beta0 - alpha0) / ((2.0 - e * e) * (2.0 * e * e - (2.0 - e * e) * (beta0 - alpha0)))
-    return k1, k2, kp
+def __getattr__(name: str):
+    """Names that moved to ``px210.py`` / ``registry.py`` stay importable from here (lazily: no cycle)."""
+    if name in _MOVED:
+        import importlib
 
-
-def px210(actuation: str = "under", added_mass: bool = False, **overrides) -> AUV4DOF:
-    """The PX-210 of Xu et al. (2024): 70 kg, 0-4 kn; other coefficients from a scaled REMUS 100.
-
-    Parameters
-    ----------
-    actuation : {"under", "full"}
-        ``"under"``: torpedo, no sway thrust (``T_v_max = 0``).  ``"full"``: two
-        lateral thrusters, ``T_v_max = 2 T_u_max``.
-    added_mass : bool
-        ``False`` (default) keeps the paper's M (eq. 5, no added mass).  ``True``
-        adds Lamb's prolate-spheroid added mass (Fossen 2021, sec. 8.4.2) to M
-        and to the surge/sway Coriolis terms (the Munk moment is left out, as
-        in Fossen's ``remus100.py``).
-    **overrides
-        Any :class:`AUV4DOF` field.
-    """
-    if actuation not in ("under", "full"):
-        raise InputError("vehicle.actuation", f"must be 'under' or 'full', got {actuation!r}")
-    if not isinstance(added_mass, bool):
-        raise InputError("vehicle.added_mass", f"must be true or false, got {added_mass!r}")
-    rho = RHO_SEAWATER
-    m = PX210_MASS_KG
-    lam = (m / REF_MASS_KG) ** (1.0 / 3.0)  # geometric scale, mass ~ L^3
-    L = REF_LENGTH_M * lam
-    D = REF_DIAMETER_M * lam
-    a, b = L / 2.0, D / 2.0
-    Iz = m * (a * a + b * b) / 5.0  # prolate spheroid of mass m (Fossen remus100.py)
-    # damping (positive entries of D(nu), eq. 7)
-    X_uu = 0.5 * rho * CD_AXIAL * math.pi * b * b
-    Y_vv = 0.5 * rho * CD_CROSSFLOW * D * L  # strip theory, uniform circular section
-    N_rr = 0.5 * rho * CD_CROSSFLOW * D * L**4 / 32.0  # int |x|^3 dx over [-L/2, L/2]
-    X_u = m / T_SURGE_S
-    Y_v = m / T_SWAY_S
-    Z_w = m / T_HEAVE_S
-    N_r = Iz / T_YAW_S
-    # thrust: T_u_max makes the steady straight-line speed exactly 4 kn
-    U = PX210_MAX_SPEED_M_S
-    T_u_max = X_u * U + X_uu * U * U
-    Uc = PX210_CRUISE_SPEED_M_S
-    T_r_max = (L / 2.0) * 0.5 * rho * Uc**2 * (RUDDER_AREA_REF_M2 * lam**2) * RUDDER_CL_DELTA * RUDDER_MAX_RAD
-    kw = dict(
-        name="px210" if actuation == "under" else "px210_full",
-        mass_kg=m,
-        Iz_kg_m2=Iz,
-        X_u=X_u,
-        X_uu=X_uu,
-        Y_v=Y_v,
-        Y_vv=Y_vv,
-        Z_w=Z_w,
-        Z_ww=Y_vv,  # axisymmetric hull
-        N_r=N_r,
-        N_rr=N_rr,
-        T_u_max=T_u_max,
-        T_u_reverse_max=REVERSE_THRUST_FRACTION * T_u_max,
-        T_v_max=AUX_THRUST_FACTOR * T_u_max if actuation == "full" else 0.0,
-        T_w_max=AUX_THRUST_FACTOR * T_u_max,
-        T_r_max=T_r_max,
-        radius_m=L / 2.0,  # bounding sphere of the hull about the CG (heading-independent)
-        length_m=L,
-        diameter_m=D,
-        cruise_speed_m_s=Uc,
-    )
-    if added_mass:
-        k1, k2, kp = _lamb_k_factors(a, b)
-        kw.update(X_udot=k1 * m, Y_vdot=k2 * m, Z_wdot=k2 * m, N_rdot=kp * Iz)
-    vehicle = AUV4DOF(**kw)
-    return vehicle.with_overrides(**overrides) if overrides else vehicle
-
-
-def _px210_full(**overrides) -> AUV4DOF:
-    return px210(actuation="full", **overrides)
-
-
-#: Registry of vehicle factories by name (scenario ``vehicle: {model: ...}``).
-VEHICLES: dict[str, Callable[..., AUV4DOF]] = {"px210": px210, "px210_full": _px210_full}
-
-_FACTORY_OPTIONS = ("actuation", "added_mass")
-
-
-def make_vehicle(name: str = "px210", **overrides) -> AUV4DOF:
-    """Build a registered vehicle, with field overrides (e.g. from a scenario's ``vehicle:`` section).
-
-    ``overrides`` keys are :class:`AUV4DOF` field names, plus the factory
-    options ``actuation`` ("under"/"full") and ``added_mass`` (bool) of
-    :func:`px210`.  Unknown names, unknown keys and invalid values raise
-    :class:`~ftastar.errors.InputError` (a ``ValueError``) naming the field.
-    """
-    if not isinstance(name, str) or name not in VEHICLES:
-        raise InputError(
-            "vehicle.model", f"unknown vehicle {name!r}; known vehicles: {', '.join(sorted(VEHICLES))}"
-        )
-    valid = {f.name for f in fields(AUV4DOF)}
-    options = {k: overrides.pop(k) for k in list(overrides) if k in _FACTORY_OPTIONS}
-    for key in overrides:
-        if key not in valid:
-            raise InputError(
-                f"vehicle.{key}",
-                f"unknown vehicle parameter; valid keys: {', '.join(sorted(valid | set(_FACTORY_OPTIONS)))}",
-            )
-    if options and name == "px210_full" and "actuation" in options:
-        raise InputError("vehicle.actuation", "px210_full is always fully actuated; use model px210")
-    base = VEHICLES[name](**options)
-    return base.with_overrides(**overrides) if overrides else base
-
-
-def vehicle_from_config(section: dict | None) -> AUV4DOF:
-    """Vehicle from a scenario ``vehicle:`` mapping: ``{model: px210, <field>: value, ...}``.
-
-    ``model`` (alias ``name``) selects the registry entry (default ``px210``);
-    every other key is passed to :func:`make_vehicle`.
-    """
-    if section is None:
-        return make_vehicle()
-    if not isinstance(section, dict):
-        raise InputError("vehicle", f"must be a mapping, got {type(section).__name__}")
-    cfg = dict(section)
-    if "model" in cfg and "name" in cfg:
-        raise InputError("vehicle.model", "give either 'model' or 'name', not both")
-    model = cfg.pop("model", cfg.pop("name", "px210"))
-    return make_vehicle(model, **cfg)
+        return getattr(importlib.import_module(f"{__package__}.{_MOVED[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
