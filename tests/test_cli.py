@@ -187,3 +187,18 @@ def test_compare_log_has_no_progress_blob(tmp_path):
     assert r.returncode == 0, r.stderr
     assert "\r" not in r.stderr and r.stderr == ""
     assert "table4.md" in r.stdout
+
+
+def test_outputs_get_the_usual_file_mode(tmp_path):
+    """Atomic writes go through a temporary file; the result still gets 0666 & ~umask, not mkstemp's 0600."""
+    import os
+    import stat
+
+    from ftastar.outputs import write_text
+
+    old = os.umask(0o022)
+    try:
+        p = write_text(tmp_path / "a.txt", "x")
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(p.stat().st_mode) == 0o644

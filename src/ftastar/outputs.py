@@ -67,6 +67,12 @@ def make_output_dir(path: str | os.PathLike, option: str) -> Path:
     return p
 
 
+def _umask() -> int:
+    mask = os.umask(0o022)
+    os.umask(mask)
+    return mask
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike, option: str = "output") -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it over ``path`` if the block succeeds.
@@ -81,6 +87,7 @@ def atomic_path(path: str | os.PathLike, option: str = "output") -> Iterator[Pat
     try:
         parent.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=f".part{p.suffix}", dir=parent)
+        os.fchmod(fd, 0o666 & ~_umask())  # mkstemp makes 0600; the result gets the usual mode
         os.close(fd)
     except OSError as err:
         raise InputError(option, f"cannot write {str(p)!r}: {err.strerror or err}") from None
