@@ -377,7 +377,7 @@ def test_failed_generated_worlds_keep_a_standin_identity(tmp_path):
     resume skips them, --retry-failed re-sends them and the real rows supersede them."""
     from ftastar.experiments.generator import GENERATOR_VERSION
     from ftastar.experiments.store import ResultStore, run_key
-    from ftastar.experiments.sweep import _row, _scenario_row, plan_sweep, spec_from_dict, standin_hash
+    from ftastar.experiments.sweep import plan_sweep, result_row, scenario_row, spec_from_dict, standin_hash
 
     spec = spec_from_dict({"scenarios": [{"generate": {"obstacles": 3, "size": [40, 40, 30], "count": 1}}],
                            "planners": ["astar"]})
@@ -386,12 +386,12 @@ def test_failed_generated_worlds_keep_a_standin_identity(tmp_path):
     task = plan.tasks[0]
     src = task["source"]
     info = {"scenario_hash": standin_hash(src["source_key"]), "difficulty": {}}
-    st.put(None, [_row(task, info, task["runs"][0], {"status": "timeout", "error": "x"}, 1.0)])
+    st.put(None, [result_row(task, info, task["runs"][0], {"status": "timeout", "error": "x"}, 1.0)])
     assert plan_sweep(spec, tmp_path, st).tasks == []                       # resume: kept
     again = plan_sweep(spec, tmp_path, st, retry_failed=True)
     assert len(again.tasks) == 1                                            # retried
     real = {"scenario_hash": "abc", "scenario_name": "g", "yaml": "name: g", "difficulty": {}}
-    st.put(_scenario_row(task, real), [_row(task, real, task["runs"][0], {"status": "found"}, 1.0)])
+    st.put(scenario_row(task, real), [result_row(task, real, task["runs"][0], {"status": "found"}, 1.0)])
     keys = st.run_keys()
     assert keys == {run_key("abc", "astar", {}, 0, GENERATOR_VERSION)} and st.count() == 1
     assert plan_sweep(spec, tmp_path, st).tasks == []

@@ -97,26 +97,119 @@ def utcnow() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
+#: how long opening the store waits for another process's write lock, s
+LOCK_TIMEOUT_S = 2.0
+#: how long a write waits for a lock once the store is open, s (the sweep client is the only writer)
+BUSY_TIMEOUT_S = 30.0
+#: the tables of a results database and their columns
+TABLES: dict[str, list[str]] = {
+    "meta": ["key", "value"],
+    "runs": RUN_FIELDS,
+    "scenarios": [c for c, _ in SCENARIO_COLUMNS],
+    "sweeps": ["id", "name", "spec", "args", "software_version", "started_at", "finished_at", "planned_runs",
+               "skipped_runs", "new_runs", "outcome"],
+}
+
+
 class ResultStore:
-    """The results database (opened read-write, created if missing)."""
+    """The results database (opened read-write, created if missing; or read-only).
 
-    def __init__(self, path: str | Path, readonly: bool = False):
+    Opening checks what it opens and refuses, as an InputError naming ``field``:
+    a path that is a directory or device, a file that is not SQLite (random
+    bytes, a corrupt header), a SQLite database of another schema (other tables
+    or columns; it is never modified), a database that fails ``PRAGMA
+    quick_check`` (corrupted pages), and a database whose write lock another
+    process holds for more than :data:`LOCK_TIMEOUT_S`.
+
+    Parameters
+    ----------
+    path : str or Path
+        The SQLite file (``":memory:"`` for a throw-away store).
+    readonly : bool
+        Open for reading only (``ftastar results``); the file must exist.
+    field : str
+        The option or argument that named the file, for messages.
+    """
+
+    def __init__(self, path: str | Path, readonly: bool = False, field: str = "db"):
+        from ..errors import InputError
+
         self.path = Path(path)
-        if readonly:
-            if not self.path.is_file():
-                from ..errors import InputError
+        self.field = field
+        memory = str(path) == ":memory:"
+        if not memory:
+            if self.path.exists() and not self.path.is_file():
+                raise InputError(field, f"{str(self.path)!r} is not a regular file (a directory or device); "
+                                        "give the path of an ftastar results database")
+            if readonly and not self.path.is_file():
+                raise InputError(field, f"{str(self.path)!r} does not exist")
+            if not readonly:
+                from ..outputs import check_output_file
 
-                raise InputError("db", f"{str(self.path)!r} does not exist")
-            self.con = sqlite3.connect(f"file:{self.path}?mode=ro", uri=True, timeout=30, isolation_level=None)
-        else:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self.con = sqlite3.connect(str(self.path), timeout=30, isolation_level=None)
-            self.con.execute("PRAGMA journal_mode=WAL")
-            self.con.execute("PRAGMA synchronous=FULL")
-            self._create()
-        self._check_schema()
+                check_output_file(self.path, field)
+        try:
+            if readonly:
+                self.con = sqlite3.connect(f"{self.path.resolve().as_uri()}?mode=ro", uri=True,
+                                           timeout=LOCK_TIMEOUT_S, isolation_level=None)
+            else:
+                if not memory:
+                    self.path.parent.mkdir(parents=True, exist_ok=True)
+                self.con = sqlite3.connect(str(self.path), timeout=LOCK_TIMEOUT_S, isolation_level=None)
+        except (sqlite3.Error, OSError) as err:
+            raise InputError(field, f"cannot open {str(self.path)!r} ({err})") from None
+        try:
+            self._check_foreign()
+            self._check_integrity()
+            if not readonly:
+                self.con.execute("PRAGMA journal_mode=WAL")
+                self.con.execute("PRAGMA synchronous=FULL")
+                self._create()
+            self._check_schema()
+        except sqlite3.OperationalError as err:
+            self.con.close()
+            if "locked" in str(err) or "busy" in str(err):
+                raise InputError(field, f"{str(self.path)!r} is locked by another process (waited "
+                                        f"{LOCK_TIMEOUT_S:g} s); wait for the other sweep to finish or use another "
+                                        "database") from None
+            raise InputError(field, f"{str(self.path)!r} is not a usable ftastar results database ({err})") from None
+        except sqlite3.DatabaseError as err:
+            self.con.close()
+            raise InputError(field, f"{str(self.path)!r} is not an ftastar results database ({err})") from None
+        except InputError:
+            self.con.close()
+            raise
+        self.con.execute(f"PRAGMA busy_timeout={int(BUSY_TIMEOUT_S * 1000)}")
 
     # ---------------------------------------------------------------- schema
+    def _tables(self) -> dict[str, list[str]]:
+        names = [r[0] for r in self.con.execute("SELECT name FROM sqlite_master WHERE type='table' "
+                                                "AND name NOT LIKE 'sqlite_%'")]
+        return {n: [r[1] for r in self.con.execute(f'PRAGMA table_info("{n}")')] for n in names}
+
+    def _check_foreign(self) -> None:
+        """Refuse a database with other tables or columns than ours (before anything is written to it)."""
+        from ..errors import InputError
+
+        have = self._tables()
+        if not have:
+            return  # a new, empty database
+        foreign = sorted(set(have) - set(TABLES))
+        if foreign:
+            raise InputError(self.field, f"{str(self.path)!r} is not an ftastar results database (it has other "
+                                         f"tables: {', '.join(foreign[:5])}); give a new file or an ftastar one")
+        for name, cols in have.items():
+            if cols != TABLES[name]:
+                raise InputError(self.field, f"{str(self.path)!r} is not an ftastar results database of this "
+                                             f"version (table {name!r} has other columns)")
+
+    def _check_integrity(self) -> None:
+        from ..errors import InputError
+
+        bad = [r[0] for r in self.con.execute("PRAGMA quick_check(5)")]
+        if bad != ["ok"]:
+            raise InputError(self.field, f"{str(self.path)!r} is corrupt (SQLite quick_check: {'; '.join(bad)[:200]}); "
+                                         "restore it from a copy or start a new database")
+
     def _create(self) -> None:
         cols = ", ".join(f"{c} {t}" for c, t in RUN_COLUMNS)
         scols = ", ".join(f"{c} {t}" for c, t in SCENARIO_COLUMNS)
@@ -137,11 +230,13 @@ class ResultStore:
 
         try:
             row = self.con.execute("SELECT value FROM meta WHERE key='schema_version'").fetchone()
+        except sqlite3.OperationalError:
+            raise
         except sqlite3.DatabaseError as err:
-            raise InputError("db", f"{str(self.path)!r} is not an ftastar results database ({err})") from None
-        if row is None or int(row[0]) != SCHEMA_VERSION:
-            raise InputError("db", f"{str(self.path)!r} has schema version {row and row[0]}; "
-                                   f"this ftastar reads version {SCHEMA_VERSION}")
+            raise InputError(self.field, f"{str(self.path)!r} is not an ftastar results database ({err})") from None
+        if row is None or str(row[0]) != str(SCHEMA_VERSION):
+            raise InputError(self.field, f"{str(self.path)!r} has schema version {row and row[0]}; "
+                                         f"this ftastar reads version {SCHEMA_VERSION}")
 
     def transaction(self):
         store = self
