@@ -9,8 +9,9 @@ killed too many workers is recorded as ``error`` rows.
 Stopping: a KeyboardInterrupt (Ctrl-C, or :class:`ftastar.errors.Interrupted`
 raised for SIGTERM) in the main thread closes the client and the cluster and
 marks the sweep ``interrupted`` in the store; a rerun resumes it.  The local
-cluster's threads and processes are started with SIGINT blocked, so a Ctrl-C
-sent to the terminal's whole process group reaches only the client: workers and
+cluster's processes are started with SIGINT blocked (and
+:class:`~.plugin.IgnoreSigint` makes workers ignore it), so a Ctrl-C sent to the terminal's whole
+process group stops only the client: workers and
 planning children never print KeyboardInterrupt tracebacks, they are stopped by
 their parents.
 """
@@ -90,21 +91,50 @@ def check_scheduler_address(address: str) -> str:
 
 
 @contextlib.contextmanager
-def _sigint_blocked() -> Iterator[None]:
-    """Block SIGINT in the calling (main) thread; threads and processes started meanwhile inherit the mask.
+def _sigint_deferred() -> Iterator[None]:
+    """Start a local cluster meanwhile: its processes never see SIGINT; a Ctrl-C meanwhile is raised after.
 
-    A SIGINT that arrives meanwhile stays pending and is delivered when the mask
-    is restored, so a Ctrl-C during cluster start-up interrupts right after it,
-    not in the middle of it.
+    SIGINT is blocked in this (main) thread, so the cluster's threads -- and the
+    worker processes they spawn, and those workers' planning children -- inherit
+    the block: the terminal's Ctrl-C, sent to the whole process group, reaches
+    only the client.  A Ctrl-C that arrives meanwhile is only noted, and raised
+    as KeyboardInterrupt once the cluster is fully up (not in the middle of its
+    start).  multiprocessing's resource tracker is started first because
+    starting it unblocks SIGINT in the thread that does.
     """
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    old = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+    from multiprocessing import resource_tracker
+
+    resource_tracker.ensure_running()
+    noted: list[int] = []
+
+    def _note(signum: int, frame: Any) -> None:
+        noted.append(signum)
+
+    prev = signal.signal(signal.SIGINT, _note)
+    old_mask = signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
     try:
         yield
     finally:
-        signal.pthread_sigmask(signal.SIG_SETMASK, old)
+        signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a pending Ctrl-C reaches _note here
+        signal.signal(signal.SIGINT, prev)
+    if noted:
+        raise KeyboardInterrupt
+
+
+@contextlib.contextmanager
+def _sigint_ignored() -> Iterator[None]:
+    """Ignore SIGINT meanwhile (shutdown: a second Ctrl-C must not cut it short)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    prev = signal.signal(signal.SIGINT, signal.SIG_IGN)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, prev)
 
 
 @contextlib.contextmanager
@@ -135,19 +165,23 @@ def _connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
                 f"no dask scheduler answered at {scheduler!r} within {CONNECT_TIMEOUT_S:g} s "
                 f"({type(err).__name__}: {err})")) from None
     n = workers or os.cpu_count() or 1
-    with _sigint_blocked():
+    with _sigint_deferred():
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.CRITICAL)
         try:
-            return Client(cluster), cluster
+            client = Client(cluster)
+            from .plugin import IgnoreSigint
+
+            client.register_plugin(IgnoreSigint())
         except BaseException:
             cluster.close(timeout=20)
             raise
+    return client, cluster
 
 
 def _close(client: Any, cluster: Any) -> None:
     """Close the client, then the local cluster (which ends its workers and their planning children)."""
-    with _sigint_blocked():  # a second Ctrl-C must not cut the shutdown short
+    with _sigint_ignored():  # a second Ctrl-C must not cut the shutdown short
         if client is not None:
             with contextlib.suppress(Exception):
                 client.close(timeout=10)
@@ -225,22 +259,23 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
         if dry_run or not plan.tasks:
             return SweepOutcome(plan.planned, plan.skipped, 0, {}, time.perf_counter() - t_start, 0.0, 0.0,
                                 len(plan.tasks), str(db))
-        with _sigterm_interrupts():
-            sweep_id = store.begin_sweep(spec.name, text, {"workers": workers, "scheduler": scheduler,
-                                                           "timeout_s": timeout_s, "retry_failed": retry_failed},
-                                         plan.planned, plan.skipped)
-            counts = {s: 0 for s in STATUSES}
-            new = 0
-            outcome = "interrupted"
-            client = cluster = None
-            bar = None
-            t_sub = None
-            compute_s = 0.0
-            import dask
-            import distributed  # noqa: F401  (its config defaults must be loaded before we override some)
+        import dask
+        import distributed  # noqa: F401  (its config defaults must be loaded before we override some)
 
+        counts = {s: 0 for s in STATUSES}
+        new = 0
+        outcome = "interrupted"
+        client = cluster = None
+        bar = None
+        t_sub = None
+        compute_s = 0.0
+        sweep_id: int | None = None
+        with _sigterm_interrupts():
             light = dask.config.set(LIGHT_CONFIG) if not scheduler else None
             try:
+                sweep_id = store.begin_sweep(spec.name, text, {"workers": workers, "scheduler": scheduler,
+                                                               "timeout_s": timeout_s, "retry_failed": retry_failed},
+                                             plan.planned, plan.skipped)
                 client, cluster = _connect(scheduler, workers)
                 try:  # planning children up and warm before the clock of the first task starts
                     client.run(warm_runners, None, plan.imports, warm_planners(plan.runs))
@@ -283,13 +318,14 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
                     on_phase("done")
                 outcome = "completed"
             finally:
-                with _sigint_blocked():
+                with _sigint_ignored():
                     if bar is not None:
                         bar.close()
                     _close(client, cluster)
                     if light is not None:
                         light.__exit__(None, None, None)
-                    store.end_sweep(sweep_id, new, outcome)
+                    if sweep_id is not None:
+                        store.end_sweep(sweep_id, new, outcome)
         elapsed = time.perf_counter() - t_start
         return SweepOutcome(plan.planned, plan.skipped, new, {k: v for k, v in counts.items() if v}, elapsed,
                             compute_s, (t_sub or t_start) - t_start, len(plan.tasks), str(db))
