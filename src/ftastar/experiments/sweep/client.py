@@ -36,7 +36,7 @@ from typing import Any
 from ...errors import InputError, Interrupted
 from ...formatting import clip_message
 from ..store import FAILED, ResultStore
-from .expand import plan_sweep
+from .expand import check_size, plan_sweep
 from .runner import warm_planners, warm_runners
 from .spec import load_spec
 from .tasks import execute_task, failed_task
@@ -248,11 +248,25 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
     t_start = time.perf_counter()
     spec, text, base = load_spec(spec_path)
     # a dry run creates no file
-    store = ResultStore(db if (not dry_run or Path(db).exists()) else ":memory:", field="--db")
+    check_size(spec, str(spec_path))  # before any file is created
+    fresh = not Path(db).exists()
+    store = ResultStore(db if (not dry_run or not fresh) else ":memory:", field="--db")
+    client: Any = None
+    cluster: Any = None
     try:
-        plan = plan_sweep(spec, base, store, timeout_s, retry_failed, str(spec_path))
+        try:
+            plan = plan_sweep(spec, base, store, timeout_s, retry_failed, str(spec_path))
+        except InputError:
+            if fresh and not dry_run:  # a spec refused while expanding leaves no empty database behind
+                store.close()
+                for suffix in ("", "-wal", "-shm"):
+                    with contextlib.suppress(OSError):
+                        os.unlink(f"{db}{suffix}")
+            raise
         replace = store.run_keys(FAILED) if retry_failed else frozenset()
         todo = plan.planned - plan.skipped
+        if scheduler and plan.tasks and not dry_run:  # an address that answers nothing: one line, no plan line
+            client, _ = _connect(scheduler, None)
         where = f"scheduler {scheduler}" if scheduler else f"a local cluster of {workers or os.cpu_count()} worker processes"
         say(f"sweep {spec.name}: {plan.planned} runs ({len(plan.sources)} scenarios x {len(plan.runs)} planner runs), "
             f"{plan.skipped} already in {db}, {todo} to do in {len(plan.tasks)} tasks on {where}")
@@ -265,7 +279,6 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
         counts = {s: 0 for s in STATUSES}
         new = 0
         outcome = "interrupted"
-        client = cluster = None
         bar = None
         t_sub = None
         compute_s = 0.0
@@ -276,7 +289,8 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
                 sweep_id = store.begin_sweep(spec.name, text, {"workers": workers, "scheduler": scheduler,
                                                                "timeout_s": timeout_s, "retry_failed": retry_failed},
                                              plan.planned, plan.skipped)
-                client, cluster = _connect(scheduler, workers)
+                if client is None:
+                    client, cluster = _connect(scheduler, workers)
                 try:  # planning children up and warm before the clock of the first task starts
                     client.run(warm_runners, None, plan.imports, warm_planners(plan.runs))
                 except Exception as err:  # pragma: no cover - the tasks will spawn them anyway
@@ -330,4 +344,7 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
         return SweepOutcome(plan.planned, plan.skipped, new, {k: v for k, v in counts.items() if v}, elapsed,
                             compute_s, (t_sub or t_start) - t_start, len(plan.tasks), str(db))
     finally:
+        if client is not None:  # connected early, then stopped before the sweep began (a no-op after _close)
+            with contextlib.suppress(Exception):
+                client.close(timeout=10)
         store.close()
