@@ -396,3 +396,63 @@ def test_failed_generated_worlds_keep_a_standin_identity(tmp_path):
     assert keys == {run_key("abc", "astar", {}, 0, GENERATOR_VERSION)} and st.count() == 1
     assert plan_sweep(spec, tmp_path, st).tasks == []
     st.close()
+
+
+# ------------------------------------------------------------------ signals
+def _session_pids(sid: int) -> list[int]:
+    import psutil
+
+    out = []
+    for pr in psutil.process_iter(["pid"]):
+        with contextlib.suppress(Exception):
+            if os.getsid(pr.pid) == sid and pr.status() != psutil.STATUS_ZOMBIE:
+                out.append(pr.pid)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["ctrl-c", "ctrl-c-at-start-up", "sigterm"])
+def test_interrupted_sweep_stops_cleanly_and_resumes(tmp_path, how):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) or SIGTERM (to the client only):
+    exit 130/143, no traceback from the client, the workers or the planning children, the sweep marked
+    ``interrupted``, no process left behind, and a rerun completes with one row per run key."""
+    spec = write(tmp_path / "spec.yaml", {
+        "name": "sig", "scenarios": [{"generate": {"obstacles": 4, "count": 6, "size": [50, 50, 30]}}],
+        "planners": ["astar", "test-spin"], "imports": [TEST_PLANNERS], "timeout_s": 2})
+    db = tmp_path / "r.sqlite"
+    p = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", "sweep", str(spec), "--db", str(db),
+                          "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         start_new_session=True)
+    try:
+        if how == "ctrl-c-at-start-up":
+            first = p.stderr.readline()  # the plan line, printed just before the cluster starts
+            assert b"to do in" in first, first
+            time.sleep(1.0)
+        else:
+            wait_rows(db, 2, p)
+        if how == "sigterm":
+            os.kill(p.pid, signal.SIGTERM)
+        else:
+            os.killpg(p.pid, signal.SIGINT)
+        _out, err = p.communicate(timeout=120)
+    finally:
+        kill_group(p)
+    text = err.decode("utf-8", "replace")
+    assert p.returncode in ((130,) if how != "sigterm" else (130, 143)), text[-3000:]
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text and "leaked" not in text, text[-3000:]
+    assert "interrupted" in text.strip().splitlines()[-1]
+    time.sleep(1.0)
+    assert _session_pids(p.pid) == []  # workers and planning children ended with the client
+    con = sqlite3.connect(db)
+    outcomes = [o for (o,) in con.execute("SELECT outcome FROM sweeps ORDER BY id")]
+    con.close()
+    assert outcomes == ["interrupted"]
+    assert integrity(db) == "ok"
+    r = cli("sweep", spec, "--db", db, "--workers", 2, "--quiet", timeout=300)
+    assert r.returncode == 0, r.stderr
+    got = rows(db)
+    assert len(got) == 12 == len({x["run_key"] for x in got})
+    con = sqlite3.connect(db)
+    outcomes = [o for (o,) in con.execute("SELECT outcome FROM sweeps ORDER BY id")]
+    con.close()
+    assert outcomes == ["interrupted", "completed"]
