@@ -121,7 +121,7 @@ def _sigint_deferred() -> Iterator[None]:
         signal.pthread_sigmask(signal.SIG_SETMASK, old_mask)  # a pending Ctrl-C reaches _note here
         signal.signal(signal.SIGINT, prev)
     if noted:
-        raise KeyboardInterrupt
+        raise Interrupted(signal.SIGINT)
 
 
 @contextlib.contextmanager
