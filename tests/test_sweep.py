@@ -39,10 +39,8 @@ def kill_group(p):
     """End a process we started and everything in its session (cluster processes it spawned)."""
     with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(p.pid, signal.SIGKILL)
-    try:
+    with contextlib.suppress(subprocess.TimeoutExpired):
         p.wait(timeout=30)
-    except subprocess.TimeoutExpired:  # pragma: no cover
-        pass
 
 
 def write(path, obj):
@@ -236,7 +234,8 @@ def test_killed_dask_worker_loses_no_run(tmp_path):
         pytest.skip("dask console script not installed")
     port = free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    logs = [open(tmp_path / f"{n}.log", "w") for n in ("sched", "wA", "wB")]
+    stack = contextlib.ExitStack()
+    logs = [stack.enter_context(open(tmp_path / f"{n}.log", "w")) for n in ("sched", "wA", "wB")]  # noqa: SIM115 (closed by the ExitStack in finally)
     procs = []
     try:
         procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
@@ -278,8 +277,7 @@ def test_killed_dask_worker_loses_no_run(tmp_path):
     finally:
         for pr in reversed(procs):
             kill_group(pr)
-        for f in logs:
-            f.close()
+        stack.close()
 
 
 @pytest.mark.slow
@@ -336,7 +334,9 @@ def test_same_spec_same_rows_and_results_cli(tmp_path):
     assert r.returncode == 0, r.stderr
     a, b = rows(d1), rows(d2)
     assert len(a) == len(b) == 4 * (2 + 1 + 2)
-    strip = lambda rs: [{k: v for k, v in x.items() if k not in NONDETERMINISTIC} for x in rs]
+    def strip(rs):
+        return [{k: v for k, v in x.items() if k not in NONDETERMINISTIC} for x in rs]
+
     assert strip(a) == strip(b)
     assert {x["seed"] for x in a if x["planner"] == "rrt"} == {0, 1}
     # results: summary, export, plot

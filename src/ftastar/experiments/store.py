@@ -22,6 +22,7 @@ import datetime as _dt
 import hashlib
 import json
 import sqlite3
+from collections.abc import Set as AbstractSet
 from pathlib import Path
 
 SCHEMA_VERSION = 1
@@ -87,7 +88,7 @@ def canonical_json(obj) -> str:
     return json.dumps(obj, sort_keys=True, separators=(",", ":"), allow_nan=False)
 
 
-def run_key(scenario_hash: str, planner: str, params: dict, seed: int, generator_version: int | None) -> str:
+def run_key(scenario_hash: str | None, planner: str, params: dict, seed: int, generator_version: int | None) -> str:
     """Identity of one run: scenario content hash + planner + canonical params + seed (+ generator version)."""
     blob = canonical_json([scenario_hash, planner, params or {}, int(seed), generator_version])
     return hashlib.sha256(blob.encode()).hexdigest()[:32]
@@ -276,7 +277,7 @@ class ResultStore:
         return self.con.execute("PRAGMA integrity_check").fetchone()[0] == "ok"
 
     # ---------------------------------------------------------------- writes
-    def put(self, scenario: dict | None, rows: list[dict], replace_keys: set[str] | frozenset = frozenset()) -> int:
+    def put(self, scenario: dict | None, rows: list[dict], replace_keys: AbstractSet[str] = frozenset()) -> int:
         """Commit one task's scenario and rows atomically; returns the number of rows written."""
         n = 0
         with self.transaction():
@@ -302,6 +303,7 @@ class ResultStore:
                                    "skipped_runs, outcome) VALUES (?,?,?,?,?,?,?,?)",
                                    (name, spec_text, canonical_json(args), __version__, utcnow(), planned, skipped,
                                     "running"))
+        assert cur.lastrowid is not None  # an INSERT into a rowid table
         return int(cur.lastrowid)
 
     def end_sweep(self, sweep_id: int, new_runs: int, outcome: str) -> None:

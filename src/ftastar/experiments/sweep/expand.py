@@ -91,7 +91,7 @@ class _GenerateGrid:
 
     @property
     def n_sources(self) -> int:
-        return math.prod(len(v) for v in self.axes.values()) * len(self.seeds)
+        return math.prod([len(v) for v in self.axes.values()]) * len(self.seeds)
 
 
 def _generate_grid(gen: dict, where: str) -> _GenerateGrid:
@@ -159,8 +159,8 @@ def count_runs(spec: SweepSpec, where: str = "spec") -> tuple[int, int]:
         else:
             n_src += 1
     n_runs = 0
-    for i, ent in enumerate(spec.planners):
-        n_runs += math.prod(len(v) for v in ent.grid.values()) * len(_planner_seeds(spec, i))
+    for i, pl in enumerate(spec.planners):
+        n_runs += math.prod([len(v) for v in pl.grid.values()]) * len(_planner_seeds(spec, i))
     return n_src, n_runs
 
 
@@ -253,7 +253,8 @@ def expand_runs(spec: SweepSpec, where: str = "spec", validate: bool = True) -> 
             try:
                 canonical_json(params)
             except (TypeError, ValueError):
-                raise InputError(f"{where}: planners[{i}]", clip_message(f"parameters must be plain YAML values (got {params!r})")) from None
+                raise InputError(f"{where}: planners[{i}]",
+                                 clip_message(f"parameters must be plain YAML values (got {params!r})")) from None
             if validate:
                 try:
                     make_planner(ent.name, **params)

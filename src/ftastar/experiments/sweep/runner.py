@@ -16,6 +16,7 @@ the child is stopped by its parent, never by the keyboard (no tracebacks).
 from __future__ import annotations
 
 import atexit
+import contextlib
 import dataclasses
 import os
 import pickle
@@ -27,7 +28,7 @@ import sys
 import threading
 import time
 import traceback
-from typing import IO, Any
+from typing import Any
 
 from ...errors import InputError
 from ...planners.registry import is_builtin
@@ -188,7 +189,7 @@ def runner_main() -> None:
 class Runner:
     """A long-lived planning child process with per-request deadlines (one per worker thread)."""
 
-    def __init__(self):
+    def __init__(self) -> None:
         self.proc: subprocess.Popen | None = None
         self.generation = 0
         self.spawn_s = 0.0
@@ -212,24 +213,26 @@ class Runner:
         self.spawn_s += time.perf_counter() - t0
 
     def kill(self) -> None:
+        """End the child (SIGKILL) and reap it; the next request spawns a new one."""
         if self.proc is not None:
-            try:
+            with contextlib.suppress(ProcessLookupError):
                 self.proc.kill()
-            except ProcessLookupError:  # pragma: no cover
-                pass
-            try:
+            with contextlib.suppress(subprocess.TimeoutExpired):
                 self.proc.wait(timeout=30)
-            except subprocess.TimeoutExpired:  # pragma: no cover
-                pass
             for f in (self.proc.stdin, self.proc.stdout):
-                try:
-                    f.close()
-                except Exception:  # pragma: no cover
-                    pass
+                if f is not None:
+                    with contextlib.suppress(Exception):
+                        f.close()
         self.proc = None
 
-    def _recv(self, timeout: float):
-        fd = self.proc.stdout.fileno()
+    def _child(self) -> subprocess.Popen:
+        assert self.proc is not None and self.proc.stdin is not None and self.proc.stdout is not None, "no child"
+        return self.proc
+
+    def _recv(self, timeout: float) -> tuple[str, Any]:
+        proc = self._child()
+        assert proc.stdout is not None
+        fd = proc.stdout.fileno()
         deadline = time.monotonic() + timeout
         buf = b""
         need = 8
@@ -243,7 +246,7 @@ class Runner:
                 return "timeout", None
             chunk = os.read(fd, need - len(buf))
             if not chunk:
-                code = self.proc.wait()
+                code = proc.wait()
                 return "died", f"the planning process died (exit code {code}" + (
                     f", signal {signal.Signals(-code).name})" if code < 0 else ")")
             buf += chunk
@@ -254,12 +257,14 @@ class Runner:
             if have_head and len(buf) >= need:
                 return "ok", pickle.loads(buf[:need])
 
-    def request(self, msg: dict, timeout: float):
+    def request(self, msg: dict, timeout: float) -> tuple[str, Any]:
         """Send one request; returns ("ok", reply), ("timeout", None) or ("died", text)."""
         if not self.alive():
             self._spawn()
+        stdin = self._child().stdin
+        assert stdin is not None
         try:
-            _write_msg(self.proc.stdin, msg)
+            _write_msg(stdin, msg)
         except (BrokenPipeError, OSError):
             self.kill()
             return "died", "the planning process died before the request"
@@ -345,7 +350,7 @@ def warm_runners(n: int | None = None, imports: list[str] | None = None,
         for name, params in planners or [("astar", {})]:
             _st, _ = r.request({"op": "run", "source": src, "planner": name, "params": params, "seed": 0,
                                "imports": imports or []}, 60.0)
-        if r.alive():
+        if r.proc is not None and r.alive():
             pids.append(r.proc.pid)
     return pids
 

@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ...errors import InputError
 from ...yaml_io import load_yaml_text, read_text_file
 
+
 # =================================================================== the spec
 class _S(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
@@ -147,7 +148,7 @@ def import_extra(entries: list[str]) -> None:
             if name in sys.modules:
                 continue
             spec = importlib.util.spec_from_file_location(name, ent)
-            if spec is None or not Path(ent).is_file():
+            if spec is None or spec.loader is None or not Path(ent).is_file():
                 raise InputError("imports", f"{ent!r} is not a Python file")
             mod = importlib.util.module_from_spec(spec)
             sys.modules[name] = mod
