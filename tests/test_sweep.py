@@ -171,6 +171,19 @@ def test_spec_validation_names_the_bad_key(tmp_path):
     assert r.returncode == 2 and "timeout: unknown key" in r.stderr and r.stderr.strip().count("\n") == 0
 
 
+def test_generated_sources_are_streamed_with_the_generator_keys(tmp_path):
+    from ftastar.experiments.generator import params_from_dict, source_key
+    from ftastar.experiments.sweep import iter_sources, spec_from_dict
+
+    spec = spec_from_dict({"scenarios": [{"generate": {"obstacles": [2, 5], "count": 10**9, "seed0": 7}}],
+                           "planners": ["astar"]})
+    it = iter_sources(spec, tmp_path)   # a billion worlds: nothing is built until asked for
+    first = [next(it) for _ in range(3)]
+    assert [s.seed for s in first] == [7, 8, 9]
+    params = params_from_dict({"obstacles": 2})
+    assert [s.source_key for s in first] == [source_key(params, s) for s in (7, 8, 9)]
+
+
 def test_run_key_and_store_are_idempotent(tmp_path):
     from ftastar.experiments.store import ResultStore, run_key
 

@@ -255,7 +255,7 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
     cluster: Any = None
     try:
         try:
-            plan = plan_sweep(spec, base, store, timeout_s, retry_failed, str(spec_path))
+            plan = plan_sweep(spec, base, store, timeout_s, retry_failed, str(spec_path), build_tasks=not dry_run)
         except InputError:
             if fresh and not dry_run:  # a spec refused while expanding leaves no empty database behind
                 store.close()
@@ -265,14 +265,14 @@ def run_sweep(spec_path: str | Path, db: str | Path = "results.sqlite", workers:
             raise
         replace = store.run_keys(FAILED) if retry_failed else frozenset()
         todo = plan.planned - plan.skipped
-        if scheduler and plan.tasks and not dry_run:  # an address that answers nothing: one line, no plan line
+        if scheduler and plan.n_tasks and not dry_run:  # an address that answers nothing: one line, no plan line
             client, _ = _connect(scheduler, None)
         where = f"scheduler {scheduler}" if scheduler else f"a local cluster of {workers or os.cpu_count()} worker processes"
-        say(f"sweep {spec.name}: {plan.planned} runs ({len(plan.sources)} scenarios x {len(plan.runs)} planner runs), "
-            f"{plan.skipped} already in {db}, {todo} to do in {len(plan.tasks)} tasks on {where}")
-        if dry_run or not plan.tasks:
+        say(f"sweep {spec.name}: {plan.planned} runs ({plan.n_sources} scenarios x {len(plan.runs)} planner runs), "
+            f"{plan.skipped} already in {db}, {todo} to do in {plan.n_tasks} tasks on {where}")
+        if dry_run or not plan.n_tasks:
             return SweepOutcome(plan.planned, plan.skipped, 0, {}, time.perf_counter() - t_start, 0.0, 0.0,
-                                len(plan.tasks), str(db))
+                                plan.n_tasks, str(db))
         import dask
         import distributed  # noqa: F401  (its config defaults must be loaded before we override some)
 

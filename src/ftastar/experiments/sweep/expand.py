@@ -47,7 +47,7 @@ class RunConfig:
         return {"planner": self.planner, "params": self.params, "seed": self.seed}
 
 
-@dataclass
+@dataclass(slots=True)
 class Source:
     """A scenario to run: loaded (``scenario`` dict) or to be generated (``generator`` + ``seed``)."""
 
@@ -136,9 +136,12 @@ def _generate_sources(grid: _GenerateGrid) -> Iterator[Source]:
             if k not in _DICT_FIELDS:
                 diff[k] = v
         label = f"generate[{canonical_json(point)}]"
+        # source_key(params, seed) hashes the parameters each time; they are the same for every seed of
+        # a grid point, so hash once and append the seed (tests check the keys equal source_key's)
+        prefix = source_key(params, 0).rsplit(":", 1)[0]
         for s in grid.seeds:
-            yield Source("generate", source_key(params, s), f"{label} seed {s}", generator=canon, seed=int(s),
-                         difficulty=dict(diff))
+            yield Source("generate", f"{prefix}:{int(s)}", f"{label} seed {s}", generator=canon, seed=int(s),
+                         difficulty=diff)  # shared by the seeds of a grid point; readers copy it
 
 
 def _planner_seeds(spec: SweepSpec, i: int) -> list[int]:
@@ -274,7 +277,11 @@ def out_key(r: RunConfig) -> str:
 
 @dataclass
 class Plan:
-    """A spec expanded against a store: its sources and runs, the tasks still to do, counts."""
+    """A spec expanded against a store: its sources and runs, the tasks still to do, counts.
+
+    ``sources`` and ``tasks`` are empty when :func:`plan_sweep` only counted
+    (``build_tasks=False``); ``n_sources`` and ``n_tasks`` always hold the counts.
+    """
 
     spec: SweepSpec
     sources: list[Source]
@@ -283,10 +290,12 @@ class Plan:
     planned: int
     skipped: int
     imports: list[str]
+    n_sources: int = 0
+    n_tasks: int = 0
 
 
 def plan_sweep(spec: SweepSpec, base: Path, store: ResultStore, timeout_s: float | None = None,
-               retry_failed: bool = False, where: str = "spec") -> Plan:
+               retry_failed: bool = False, where: str = "spec", build_tasks: bool = True) -> Plan:
     """Expand a spec against a store: which runs remain, grouped into tasks.
 
     Parameters
@@ -303,6 +312,9 @@ def plan_sweep(spec: SweepSpec, base: Path, store: ResultStore, timeout_s: float
         Re-plan stored ``error``/``timeout`` runs.
     where : str
         The spec's name in messages.
+    build_tasks : bool
+        False: only count (``--dry-run``); sources are streamed and neither they
+        nor the tasks are kept, so a large sweep is counted in little memory.
 
     Returns
     -------
@@ -311,16 +323,20 @@ def plan_sweep(spec: SweepSpec, base: Path, store: ResultStore, timeout_s: float
     check_size(spec, where)  # before the imports, the scenario files and the store are touched
     imports = resolve_imports(spec, base)
     import_extra(imports)
-    sources = expand_sources(spec, base, where)
     runs = expand_runs(spec, where)
     limit = float(timeout_s if timeout_s is not None else spec.timeout_s)
     done = store.run_keys()
     if retry_failed:
         done -= store.run_keys(FAILED)
+    sources: list[Source] = []
     tasks: list[dict] = []
-    planned = len(sources) * len(runs)
-    skipped = 0
-    for src in sources:
+    n_sources = n_tasks = skipped = 0
+    as_dicts = {out_key(r): r.as_dict() for r in runs}  # one dict per run, shared by the tasks (never mutated)
+    all_runs = list(as_dicts.values())
+    for src in iter_sources(spec, base, where):
+        n_sources += 1
+        if build_tasks:
+            sources.append(src)
         h = src.scenario_hash
         if h is None:
             known = store.scenario_for_source(src.source_key)
@@ -330,10 +346,14 @@ def plan_sweep(spec: SweepSpec, base: Path, store: ResultStore, timeout_s: float
         skipped += len(runs) - len(todo)
         if not todo:
             continue
-        groups = [todo] if spec.tasks == "per-scenario" else [[r] for r in todo]
+        n_tasks += 1 if spec.tasks == "per-scenario" else len(todo)
+        if not build_tasks:
+            continue
+        payload = src.payload()
+        if spec.tasks == "per-scenario":
+            groups = [all_runs if len(todo) == len(runs) else [as_dicts[out_key(r)] for r in todo]]
+        else:
+            groups = [[as_dicts[out_key(r)]] for r in todo]
         for g in groups:
-            tasks.append({"source": src.payload(), "runs": [r.as_dict() for r in g], "timeout_s": limit,
-                          "imports": imports, "sweep": spec.name})
-    return Plan(spec, sources, runs, tasks, planned, skipped, imports)
-
-
+            tasks.append({"source": payload, "runs": g, "timeout_s": limit, "imports": imports, "sweep": spec.name})
+    return Plan(spec, sources, runs, tasks, n_sources * len(runs), skipped, imports, n_sources, n_tasks)
