@@ -25,7 +25,6 @@ from typing import Any
 from ...errors import InputError
 from ...formatting import clip_message
 from ...planners.registry import is_stochastic, make_planner
-from ...yaml_io import load_yaml_file
 from ..generator import GENERATOR_VERSION, GeneratorParams, params_from_dict, source_key
 from ..store import FAILED, ResultStore, canonical_json, run_key
 from .spec import SweepSpec, import_extra, resolve_imports
@@ -184,8 +183,8 @@ def check_size(spec: SweepSpec, where: str = "spec", max_runs: int = MAX_RUNS) -
     return total
 
 
-def _scenario_target(ent: Any, base: Path, loc: str) -> Path:
-    """The YAML file of a ``file``, ``bundled`` or ``scenario`` entry."""
+def _scenario_target(ent: Any, base: Path, loc: str) -> str:
+    """What :func:`~ftastar.world.scenario.load_scenario` is given for a ``file``, ``bundled`` or ``scenario`` entry."""
     from ...world.scenario import bundled_dir, bundled_names
 
     if ent.file is not None:
@@ -193,30 +192,23 @@ def _scenario_target(ent: Any, base: Path, loc: str) -> Path:
         p = p if p.is_absolute() else base / p
         if not p.is_file():
             raise InputError(f"{loc}.file", f"{ent.file!r} is not a file")
-        return p
+        return str(p)
     if ent.bundled is not None:
         if ent.bundled not in bundled_names():
             raise InputError(f"{loc}.bundled", f"unknown bundled scenario {ent.bundled!r}; bundled: {', '.join(bundled_names())}")
-        return bundled_dir() / f"{ent.bundled}.yaml"
+        return str(bundled_dir() / f"{ent.bundled}.yaml")
     p = Path(ent.scenario)
-    if not p.is_absolute() and (base / p).is_file():
-        return base / p
-    if p.is_file():
-        return p
-    cand = bundled_dir() / f"{ent.scenario}.yaml"
-    if cand.is_file():
-        return cand
-    raise InputError(f"{loc} (scenario)", f"{ent.scenario!r} is neither a file nor a bundled scenario; "
-                                          f"bundled: {', '.join(bundled_names())}")
+    return str(base / p) if not p.is_absolute() and (base / p).is_file() else ent.scenario
 
 
 def iter_sources(spec: SweepSpec, base: Path, where: str = "spec") -> Iterator[Source]:
     """The scenario sources of a spec, each world once, produced lazily.
 
-    Scenario files are read through :mod:`ftastar.yaml_io` (alias bombs, binary
-    files and duplicate keys are refused naming the entry and the file).
+    Scenario files are read by :func:`~ftastar.world.scenario.load_scenario`
+    through :mod:`ftastar.yaml_io` (alias bombs, binary files and duplicate keys
+    are refused naming the entry and the file).
     """
-    from ...world.scenario import scenario_from_dict
+    from ...world.scenario import load_scenario
 
     seen: set[str] = set()
     for i, ent in enumerate(spec.scenarios):
@@ -226,7 +218,7 @@ def iter_sources(spec: SweepSpec, base: Path, where: str = "spec") -> Iterator[S
         else:
             target = _scenario_target(ent, base, loc)
             try:
-                sc = scenario_from_dict(load_yaml_file(target), str(target))
+                sc = load_scenario(target)
             except InputError as err:
                 raise InputError(f"{loc} ({err.field})", err.problem) from None
             h = sc.content_hash()
