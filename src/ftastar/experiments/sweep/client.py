@@ -166,19 +166,20 @@ def _connect(scheduler: str | None, workers: int | None) -> tuple[Any, Any]:
                 f"no dask scheduler answered at {scheduler!r} within {CONNECT_TIMEOUT_S:g} s "
                 f"({type(err).__name__}: {err})")) from None
     n = workers or os.cpu_count() or 1
-    with _sigint_deferred(), warnings.catch_warnings():
-        # the scheduler's HTTP server moves to a free port when 8787 is taken (another cluster): not news
-        warnings.filterwarnings("ignore", message=r"Port \d+ is already in use", category=UserWarning)
-        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
-                               silence_logs=logging.CRITICAL)
-        try:
+    client = cluster = None
+    try:
+        with _sigint_deferred(), warnings.catch_warnings():
+            # the scheduler's HTTP server moves to a free port when 8787 is taken (another cluster): not news
+            warnings.filterwarnings("ignore", message=r"Port \d+ is already in use", category=UserWarning)
+            cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True, dashboard_address=None,
+                                   silence_logs=logging.CRITICAL)
             client = Client(cluster)
             from .plugin import IgnoreSigint
 
             client.register_plugin(IgnoreSigint())
-        except BaseException:
-            cluster.close(timeout=20)
-            raise
+    except BaseException:  # also the Ctrl-C held during the start: close what was started
+        _close(client, cluster)
+        raise
     return client, cluster
 
 
