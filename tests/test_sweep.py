@@ -39,10 +39,8 @@ def kill_group(p):
     """End a process we started and everything in its session (cluster processes it spawned)."""
     with contextlib.suppress(ProcessLookupError, PermissionError):
         os.killpg(p.pid, signal.SIGKILL)
-    try:
+    with contextlib.suppress(subprocess.TimeoutExpired):
         p.wait(timeout=30)
-    except subprocess.TimeoutExpired:  # pragma: no cover
-        pass
 
 
 def write(path, obj):
@@ -173,6 +171,19 @@ def test_spec_validation_names_the_bad_key(tmp_path):
     assert r.returncode == 2 and "timeout: unknown key" in r.stderr and r.stderr.strip().count("\n") == 0
 
 
+def test_generated_sources_are_streamed_with_the_generator_keys(tmp_path):
+    from ftastar.experiments.generator import params_from_dict, source_key
+    from ftastar.experiments.sweep import iter_sources, spec_from_dict
+
+    spec = spec_from_dict({"scenarios": [{"generate": {"obstacles": [2, 5], "count": 10**9, "seed0": 7}}],
+                           "planners": ["astar"]})
+    it = iter_sources(spec, tmp_path)   # a billion worlds: nothing is built until asked for
+    first = [next(it) for _ in range(3)]
+    assert [s.seed for s in first] == [7, 8, 9]
+    params = params_from_dict({"obstacles": 2})
+    assert [s.source_key for s in first] == [source_key(params, s) for s in (7, 8, 9)]
+
+
 def test_run_key_and_store_are_idempotent(tmp_path):
     from ftastar.experiments.store import ResultStore, run_key
 
@@ -236,7 +247,8 @@ def test_killed_dask_worker_loses_no_run(tmp_path):
         pytest.skip("dask console script not installed")
     port = free_port()
     addr = f"tcp://127.0.0.1:{port}"
-    logs = [open(tmp_path / f"{n}.log", "w") for n in ("sched", "wA", "wB")]
+    stack = contextlib.ExitStack()
+    logs = [stack.enter_context(open(tmp_path / f"{n}.log", "w")) for n in ("sched", "wA", "wB")]  # noqa: SIM115 (closed by the ExitStack in finally)
     procs = []
     try:
         procs.append(subprocess.Popen([str(dask), "scheduler", "--host", "127.0.0.1", "--port", str(port),
@@ -278,8 +290,7 @@ def test_killed_dask_worker_loses_no_run(tmp_path):
     finally:
         for pr in reversed(procs):
             kill_group(pr)
-        for f in logs:
-            f.close()
+        stack.close()
 
 
 @pytest.mark.slow
@@ -336,7 +347,9 @@ def test_same_spec_same_rows_and_results_cli(tmp_path):
     assert r.returncode == 0, r.stderr
     a, b = rows(d1), rows(d2)
     assert len(a) == len(b) == 4 * (2 + 1 + 2)
-    strip = lambda rs: [{k: v for k, v in x.items() if k not in NONDETERMINISTIC} for x in rs]
+    def strip(rs):
+        return [{k: v for k, v in x.items() if k not in NONDETERMINISTIC} for x in rs]
+
     assert strip(a) == strip(b)
     assert {x["seed"] for x in a if x["planner"] == "rrt"} == {0, 1}
     # results: summary, export, plot
@@ -376,7 +389,7 @@ def test_failed_generated_worlds_keep_a_standin_identity(tmp_path):
     resume skips them, --retry-failed re-sends them and the real rows supersede them."""
     from ftastar.experiments.generator import GENERATOR_VERSION
     from ftastar.experiments.store import ResultStore, run_key
-    from ftastar.experiments.sweep import _row, _scenario_row, plan_sweep, spec_from_dict, standin_hash
+    from ftastar.experiments.sweep import plan_sweep, result_row, scenario_row, spec_from_dict, standin_hash
 
     spec = spec_from_dict({"scenarios": [{"generate": {"obstacles": 3, "size": [40, 40, 30], "count": 1}}],
                            "planners": ["astar"]})
@@ -385,13 +398,73 @@ def test_failed_generated_worlds_keep_a_standin_identity(tmp_path):
     task = plan.tasks[0]
     src = task["source"]
     info = {"scenario_hash": standin_hash(src["source_key"]), "difficulty": {}}
-    st.put(None, [_row(task, info, task["runs"][0], {"status": "timeout", "error": "x"}, 1.0)])
+    st.put(None, [result_row(task, info, task["runs"][0], {"status": "timeout", "error": "x"}, 1.0)])
     assert plan_sweep(spec, tmp_path, st).tasks == []                       # resume: kept
     again = plan_sweep(spec, tmp_path, st, retry_failed=True)
     assert len(again.tasks) == 1                                            # retried
     real = {"scenario_hash": "abc", "scenario_name": "g", "yaml": "name: g", "difficulty": {}}
-    st.put(_scenario_row(task, real), [_row(task, real, task["runs"][0], {"status": "found"}, 1.0)])
+    st.put(scenario_row(task, real), [result_row(task, real, task["runs"][0], {"status": "found"}, 1.0)])
     keys = st.run_keys()
     assert keys == {run_key("abc", "astar", {}, 0, GENERATOR_VERSION)} and st.count() == 1
     assert plan_sweep(spec, tmp_path, st).tasks == []
     st.close()
+
+
+# ------------------------------------------------------------------ signals
+def _session_pids(sid: int) -> list[int]:
+    import psutil
+
+    out = []
+    for pr in psutil.process_iter(["pid"]):
+        with contextlib.suppress(Exception):
+            if os.getsid(pr.pid) == sid and pr.status() != psutil.STATUS_ZOMBIE:
+                out.append(pr.pid)
+    return out
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("how", ["ctrl-c", "ctrl-c-at-start-up", "sigterm"])
+def test_interrupted_sweep_stops_cleanly_and_resumes(tmp_path, how):
+    """Ctrl-C (SIGINT to the whole process group, as a terminal sends it) or SIGTERM (to the client only):
+    exit 130/143, no traceback from the client, the workers or the planning children, the sweep marked
+    ``interrupted``, no process left behind, and a rerun completes with one row per run key."""
+    spec = write(tmp_path / "spec.yaml", {
+        "name": "sig", "scenarios": [{"generate": {"obstacles": 4, "count": 6, "size": [50, 50, 30]}}],
+        "planners": ["astar", "test-spin"], "imports": [TEST_PLANNERS], "timeout_s": 2})
+    db = tmp_path / "r.sqlite"
+    p = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", "sweep", str(spec), "--db", str(db),
+                          "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                         start_new_session=True)
+    try:
+        if how == "ctrl-c-at-start-up":
+            first = p.stderr.readline()  # the plan line, printed just before the cluster starts
+            assert b"to do in" in first, first
+            time.sleep(1.0)
+        else:
+            wait_rows(db, 2, p)
+        if how == "sigterm":
+            os.kill(p.pid, signal.SIGTERM)
+        else:
+            os.killpg(p.pid, signal.SIGINT)
+        _out, err = p.communicate(timeout=120)
+    finally:
+        kill_group(p)
+    text = err.decode("utf-8", "replace")
+    assert p.returncode in ((130,) if how != "sigterm" else (130, 143)), text[-3000:]
+    assert "Traceback" not in text and "KeyboardInterrupt" not in text and "leaked" not in text, text[-3000:]
+    assert "interrupted" in text.strip().splitlines()[-1]
+    time.sleep(1.0)
+    assert _session_pids(p.pid) == []  # workers and planning children ended with the client
+    con = sqlite3.connect(db)
+    outcomes = [o for (o,) in con.execute("SELECT outcome FROM sweeps ORDER BY id")]
+    con.close()
+    assert outcomes == ["interrupted"]
+    assert integrity(db) == "ok"
+    r = cli("sweep", spec, "--db", db, "--workers", 2, "--quiet", timeout=300)
+    assert r.returncode == 0, r.stderr
+    got = rows(db)
+    assert len(got) == 12 == len({x["run_key"] for x in got})
+    con = sqlite3.connect(db)
+    outcomes = [o for (o,) in con.execute("SELECT outcome FROM sweeps ORDER BY id")]
+    con.close()
+    assert outcomes == ["interrupted", "completed"]
