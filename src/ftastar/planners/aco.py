@@ -68,11 +68,13 @@ import time
 import numpy as np
 from numba import njit
 
+from ..path.prune import prune_indices
 from ..search.kernel import move_tables
-from ..search.kernel import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .registry import register
 from .rrt import budget_spent, check_budget, check_number, endpoints_problem, resolve_seed
+
+_NO_FIELD = np.zeros(1, dtype=np.float32)
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1
@@ -324,26 +326,6 @@ def _deposit_successful(ph_keys, ph_vals, paths, plen, status, L, q):
                 ph_vals[s] += d
 
 
-@njit(cache=True)
-def _los_prune(P, blocked, nx, ny, nz, origin, res):
-    """Indices of a pruned polyline: from each kept vertex, the farthest later vertex in line of sight."""
-    n = P.shape[0]
-    keep = np.empty(n, np.int64)
-    keep[0] = 0
-    k = 1
-    a = 0
-    while a < n - 1:
-        j = n - 1
-        while j > a + 1:
-            if _segment_free(blocked, nx, ny, nz, origin, res, P[a], P[j]):
-                break
-            j -= 1
-        keep[k] = j
-        k += 1
-        a = j
-    return keep[:k].copy()
-
-
 # ------------------------------------------------------------------ python driver
 def _pow2_at_least(n: int) -> int:
     return 1 << max(4, int(math.ceil(math.log2(max(n, 2)))))
@@ -431,7 +413,7 @@ class _ColonyPlanner:
         _deposit_successful(ph_keys, ph_vals, paths[:0], plen[:0], status[:0], np.zeros(0), self.q)
         _ht_rehash(np.full(16, -1, np.int64), np.zeros(16), 16)
         two = np.vstack([problem.start_m, problem.start_m])
-        _los_prune(two, flat, nx, ny, nz, g.origin, g.resolution)
+        prune_indices(w.occupancy, _NO_FIELD, False, two, 0.0)
 
         seed = resolve_seed(problem, self.seed)
         rng = np.random.default_rng(seed)
@@ -472,7 +454,7 @@ class _ColonyPlanner:
                 if L[ib] < best_len:
                     best_len = float(L[ib])
                     best_path = paths[ib, : plen[ib]].copy()
-                cand_wp = self._waypoints(problem, paths[ib, : plen[ib]], flat, nx, ny, nz)
+                cand_wp = self._waypoints(problem, paths[ib, : plen[ib]])
                 cand_len = float(np.linalg.norm(np.diff(cand_wp, axis=0), axis=1).sum())
                 if cand_len < best_answer_len - 1e-9:
                     best_answer_len = cand_len
@@ -531,7 +513,7 @@ class _ColonyPlanner:
         return PlanResult(self.name, "found", best_wp, expanded_nodes=count, search_time_s=search_time,
                           total_time_s=time.perf_counter() - t0, stats=stats)
 
-    def _waypoints(self, problem, flat_path, blocked, nx, ny, nz):
+    def _waypoints(self, problem, flat_path):
         g = problem.world.grid
         pts = g.voxel_to_world(g.padded_flat_to_voxel(flat_path))
         pts[0] = problem.start_m
@@ -539,7 +521,8 @@ class _ColonyPlanner:
         if len(pts) == 1:
             pts = np.vstack([problem.start_m, problem.goal_m])
         if self.enhanced and self.prune:
-            keep = _los_prune(np.ascontiguousarray(pts), blocked, nx, ny, nz, g.origin, g.resolution)
+            # line-of-sight pruning: the one of path.prune, without the field rule
+            keep = prune_indices(problem.world.occupancy, _NO_FIELD, False, np.ascontiguousarray(pts), 0.0)
             pts = pts[keep]
         return pts
 

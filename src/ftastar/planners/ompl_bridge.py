@@ -4,9 +4,9 @@
 plans in ``RealVectorStateSpace(3)`` bounded by the world box, with
 
 * a state validity checker that looks the state's voxel up in the *inflated*
-  occupancy (the compiled ``points_free`` rule: outside the grid = invalid), and
+  occupancy (the compiled ``world.validity.point_free`` rule: outside the grid = invalid), and
 * a :class:`ompl.base.MotionValidator` subclass whose ``checkMotion`` runs our
-  exact supercover traversal (``search.kernel.segment_free``),
+  exact supercover traversal (``world.validity.segment_free``),
 
 so OMPL planners and our RRT/RRT* see exactly the same obstacles.  The
 objective is path length (``PathLengthOptimizationObjective``).
@@ -41,8 +41,8 @@ import time
 import numpy as np
 from numba import njit
 
-from ..search.kernel import _voxel_blocked
-from ..search.kernel import segment_free as _segment_free
+from ..world.validity import point_free as _point_free
+from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .rrt import check_number, endpoints_problem
 
@@ -71,15 +71,7 @@ def available_planners() -> list[str]:
 
 
 @njit(cache=True)
-def _point_free(blocked, nx, ny, nz, origin, res, x, y, z):
-    i = int(np.floor((x - origin[0]) / res[0]))
-    j = int(np.floor((y - origin[1]) / res[1]))
-    k = int(np.floor((z - origin[2]) / res[2]))
-    return not _voxel_blocked(blocked, nx, ny, nz, i, j, k)
-
-
-@njit(cache=True)
-def _motion_free(blocked, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz):
+def _motion_free(occ, ax, ay, az, bx, by, bz):
     p = np.empty(3)
     q = np.empty(3)
     p[0] = ax
@@ -88,7 +80,7 @@ def _motion_free(blocked, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz):
     q[0] = bx
     q[1] = by
     q[2] = bz
-    return _segment_free(blocked, nx, ny, nz, origin, res, p, q)
+    return _segment_free(occ, p, q)
 
 
 _SEED_STATE = {"seeded": False}
@@ -187,10 +179,7 @@ class OMPLPlanner:
             return bad
         w = problem.world
         g = w.grid
-        nx, ny, nz = g.shape
-        flat = w.blocked.reshape(-1)
-        origin = np.ascontiguousarray(g.origin, dtype=np.float64)
-        res = np.ascontiguousarray(g.resolution, dtype=np.float64)
+        occ = w.occupancy
         seed = problem.seed if self.seed is None else self.seed
         ou.setLogLevel(ou.LOG_WARN)
         seed_applied = _seed_once(seed)
@@ -206,10 +195,10 @@ class OMPLPlanner:
         si = ob.SpaceInformation(space)
 
         def state_ok(s):
-            return _point_free(flat, nx, ny, nz, origin, res, s[0], s[1], s[2])
+            return _point_free(occ, s[0], s[1], s[2])
 
         def motion_ok(ax, ay, az, bx, by, bz):
-            return _motion_free(flat, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz)
+            return _motion_free(occ, ax, ay, az, bx, by, bz)
 
         # compile (or load) the checkers before OMPL's clock starts
         motion_ok(*problem.start_m, *problem.start_m)

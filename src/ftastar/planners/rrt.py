@@ -3,7 +3,7 @@
 Both planners grow a tree from the start by uniform sampling of the world box
 (with goal bias), steering from the nearest tree vertex by at most ``step_m``,
 and accepting the new edge only if the compiled exact voxel traversal
-(:func:`ftastar.search.kernel.segment_free`) finds it free in the *inflated*
+(:func:`ftastar.world.validity.segment_free`) finds it free in the *inflated*
 occupancy ``world.blocked`` -- the same collision model every other planner
 sees.
 
@@ -44,8 +44,9 @@ import time
 import numpy as np
 from numba import njit
 
-from ..search.kernel import segment_free as _segment_free
 from ..world.grid import VoxelGrid
+from ..world.validity import Occupancy
+from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .registry import register
 
@@ -276,7 +277,7 @@ I_N, I_NCAND, I_BEST, I_NHIST, I_FIRST, I_DONE = 0, 1, 2, 3, 4, 5
 
 @njit(cache=True)
 def _rrt_chunk(nodes, parent, cost, child, sib, head, nxt, lo, h, dims,
-               blocked, nx, ny, nz, origin, res, box_lo, box_size,
+               occ, box_lo, box_size,
                goal, rand, it_base, star, step, goal_bias, gamma, rcap,
                cand, cand_d, ist, best, hist_it, hist_c,
                s_idx, s_d, s_c, s_ok, stack):
@@ -306,7 +307,7 @@ def _rrt_chunk(nodes, parent, cost, child, sib, head, nxt, lo, h, dims,
             for a in range(3):
                 xn[a] = x[a]
             dn = d
-        if not _segment_free(blocked, nx, ny, nz, origin, res, nodes[ni], xn):
+        if not _segment_free(occ, nodes[ni], xn):
             continue
         p = ni
         cp = cost[ni] + dn
@@ -326,7 +327,7 @@ def _rrt_chunk(nodes, parent, cost, child, sib, head, nxt, lo, h, dims,
                 if s_c[o] >= cp:
                     break
                 j = s_idx[o]
-                ok = _segment_free(blocked, nx, ny, nz, origin, res, nodes[j], xn)
+                ok = _segment_free(occ, nodes[j], xn)
                 s_ok[o] = 1 if ok else 0
                 if ok:
                     p = j
@@ -355,7 +356,7 @@ def _rrt_chunk(nodes, parent, cost, child, sib, head, nxt, lo, h, dims,
             if nc < cost[j] - 1e-9:
                 ok = s_ok[a]
                 if ok < 0:
-                    ok = 1 if _segment_free(blocked, nx, ny, nz, origin, res, xn, nodes[j]) else 0
+                    ok = 1 if _segment_free(occ, xn, nodes[j]) else 0
                 if ok == 1:
                     delta = nc - cost[j]
                     _reparent(j, k, parent, child, sib)
@@ -365,7 +366,7 @@ def _rrt_chunk(nodes, parent, cost, child, sib, head, nxt, lo, h, dims,
         # goal connection
         dg = math.sqrt((xn[0] - goal[0]) ** 2 + (xn[1] - goal[1]) ** 2 + (xn[2] - goal[2]) ** 2)
         newc = False
-        if dg <= step and (dg < 1e-12 or _segment_free(blocked, nx, ny, nz, origin, res, xn, goal)):
+        if dg <= step and (dg < 1e-12 or _segment_free(occ, xn, goal)):
             c = ist[I_NCAND]
             cand[c] = k
             cand_d[c] = dg
@@ -418,7 +419,7 @@ def _warmup():
         ist = np.array([1, 0, -1, 0, -1, 0], dtype=np.int64)
         child = np.full(cap, -1, np.int64)
         _rrt_chunk(nodes, np.full(cap, -1, np.int64), f64(), child, np.full(cap, -1, np.int64), head, nxt, z, 1.0, dims,
-                   blocked, 1, 1, 1, z, one, z, one, np.full(3, 0.5), np.full((2, 4), 0.25), 0, star, 0.1, 0.0,
+                   Occupancy(blocked, (1, 1, 1), z, one), z, one, np.full(3, 0.5), np.full((2, 4), 0.25), 0, star, 0.1, 0.0,
                    1.0, 1.0, i64(), f64(), ist, np.array([np.inf]), i64(), f64(), i64(), f64(), f64(), i64(), i64())
     _WARM["done"] = True
 
@@ -461,8 +462,6 @@ class _TreePlanner:
         _warmup()
         w = problem.world
         g = w.grid
-        nx, ny, nz = g.shape
-        flat = w.blocked.reshape(-1)
         box_lo = g.origin.astype(np.float64)
         box_size = g.size_m.astype(np.float64)
         diag = float(np.linalg.norm(box_size))
@@ -529,7 +528,7 @@ class _TreePlanner:
             rand = rng.random((k, 4))
             nh0 = int(ist[I_NHIST])
             done = _rrt_chunk(nodes, parent, cost, child, sib, head, nxt, box_lo, h, dims,
-                              flat, nx, ny, nz, g.origin, g.resolution, box_lo, box_size,
+                              w.occupancy, box_lo, box_size,
                               goal, rand, it, self.star, step, self.goal_bias, gamma, rcap,
                               cand, cand_d, ist, best, hist_it, hist_c, s_idx, s_d, s_c, s_ok, stack)
             it += int(done)

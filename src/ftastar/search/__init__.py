@@ -1,7 +1,7 @@
 """Compiled graph search over the voxel grid (one A* kernel, pluggable cost models)."""
 
 from .kernel import COST_DISTANCE, COST_PAPER, COST_RISK, HEUR_EUCLIDEAN, HEUR_OCTILE, HEUR_ZERO
-from .space import CostModel, GridSearchSpace, SearchOutcome
+from .space import CostModel, GridSearchSpace, SearchOutcome, space_for
 
 __all__ = [
     "COST_DISTANCE",
@@ -13,4 +13,5 @@ __all__ = [
     "CostModel",
     "GridSearchSpace",
     "SearchOutcome",
+    "space_for",
 ]

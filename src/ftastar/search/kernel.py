@@ -18,6 +18,13 @@ move is then a single mask test.
 Buffers (g, stamp, parent) are allocated once per grid and reused; a query
 increments a generation counter instead of clearing 64 M cells:
 ``stamp == 2*gen`` means "opened in this query", ``2*gen + 1`` "closed".
+
+A query runs in calls of at most ``chunk`` expansions, its heap and counters kept
+in arrays between them, so that the Python driver (:mod:`.space`) can let a
+pending Ctrl-C or SIGTERM through between calls: compiled code never sees it.
+
+Segment and point validity live in :mod:`ftastar.world.validity`; the kernel
+reads the same :class:`~ftastar.world.validity.Occupancy` object.
 """
 
 from __future__ import annotations
@@ -164,11 +171,17 @@ def _grow(a, n):
     return b
 
 
+#: Return status of one :func:`astar_kernel` call.
+ST_FOUND, ST_NO_PATH, ST_LIMIT, ST_MORE = 1, 0, -1, 2
+
+#: Layout of the int64 search-state vector kept between the calls of one query.
+S_SIZE, S_EXPANDED, S_STARTED = 0, 1, 2
+N_STATE = 3
+
+
 @njit(cache=True)
 def astar_kernel(
-    blocked,  # uint8[:] flat padded occupancy (1 = blocked)
-    py,
-    pz,  # padded dims (y, z)
+    occ,  # world.validity.Occupancy: flat padded occupancy (1 = blocked) and its shape
     start,
     goal,  # flat padded indices
     offsets,
@@ -176,7 +189,6 @@ def astar_kernel(
     lengths,
     boxmask,
     nbr27,
-    res,  # float64[3]
     oc,  # octile_constants(res)
     cost_mode,
     node_cost,  # float32[:] flat padded field (size 1 if unused)
@@ -189,16 +201,30 @@ def astar_kernel(
     gen,  # query generation (>= 1)
     heap_k,
     heap_n,  # reusable heap storage: key (f - TIE*g), node
+    state,  # int64[N_STATE]: heap size, expansions so far, started flag (all 0 for a new query)
     max_expansions,
+    chunk,  # at most this many expansions in this call
 ):
-    """Run one A* query.  Returns (status, goal_cost, expanded, heap_k, heap_n).
+    """Run (a part of) one A* query.  Returns (status, goal_cost, heap_k, heap_n).
 
-    status: 1 found, 0 open list exhausted (no path), -1 expansion limit reached.
+    status: ``ST_FOUND`` (1), ``ST_NO_PATH`` (0, open list exhausted), ``ST_LIMIT``
+    (-1, expansion limit reached) or ``ST_MORE`` (2): ``chunk`` expansions done,
+    call again with the same arguments (and the returned heap) to continue.  The
+    query's whole state lives in the arguments -- g, stamp, parent, the heap and
+    ``state`` -- so the caller can check for signals between calls and a query
+    that is abandoned leaves nothing inconsistent (the next one takes a new
+    generation).  Splitting a query into calls does not change its result.
+
     A node is expanded once (closed nodes are never reopened); duplicates left in
     the lazy heap by a cheaper re-push are skipped when popped, as their node is
     closed by then (the cheaper entry has the smaller key, h being a function of
     the node alone).
     """
+    blocked = occ.blocked
+    _, ny, nz = occ.shape
+    py = ny + 2
+    pz = nz + 2
+    res = occ.resolution
     open_s = np.uint32(2 * gen)
     closed_s = np.uint32(2 * gen + 1)
     n_moves = offsets.shape[0]
@@ -208,18 +234,27 @@ def astar_kernel(
     gy_ = (goal // pz) % py
     gx_ = goal // pyz
 
-    g[start] = 0.0
-    stamp[start] = open_s
-    parent[start] = 255
-    e0 = node_cost[start] if use_field else 0.0
-    heap_k[0] = heur_weight * _heuristic(start // pyz, (start // pz) % py, start % pz, gx_, gy_, gz_, res, oc,
-                                         heur_mode, cost_mode, params, e0)
-    heap_n[0] = start
-    size = 1
-    expanded = 0
+    if state[S_STARTED] == 0:
+        g[start] = 0.0
+        stamp[start] = open_s
+        parent[start] = 255
+        e0 = node_cost[start] if use_field else 0.0
+        heap_k[0] = heur_weight * _heuristic(start // pyz, (start // pz) % py, start % pz, gx_, gy_, gz_, res, oc,
+                                             heur_mode, cost_mode, params, e0)
+        heap_n[0] = start
+        state[S_SIZE] = 1
+        state[S_EXPANDED] = 0
+        state[S_STARTED] = 1
+    size = state[S_SIZE]
+    expanded = state[S_EXPANDED]
+    stop_at = expanded + chunk
     lam = params[P_LAMBDA] if cost_mode == COST_RISK else 0.0
 
     while size > 0:
+        if expanded >= stop_at:
+            state[S_SIZE] = size
+            state[S_EXPANDED] = expanded
+            return ST_MORE, 0.0, heap_k, heap_n
         u = heap_n[0]
         size -= 1
         if size > 0:  # move the last entry to the root and sift it down
@@ -246,9 +281,13 @@ def astar_kernel(
         gu = g[u]
         expanded += 1
         if u == goal:
-            return 1, gu, expanded, heap_k, heap_n
+            state[S_SIZE] = size
+            state[S_EXPANDED] = expanded
+            return ST_FOUND, gu, heap_k, heap_n
         if expanded >= max_expansions:
-            return -1, gu, expanded, heap_k, heap_n
+            state[S_SIZE] = size
+            state[S_EXPANDED] = expanded
+            return ST_LIMIT, gu, heap_k, heap_n
         ux = u // pyz
         uy = (u // pz) % py
         uz = u % pz
@@ -294,7 +333,9 @@ def astar_kernel(
                         break
                 heap_k[i] = kv
                 heap_n[i] = v
-    return 0, np.inf, expanded, heap_k, heap_n
+    state[S_SIZE] = 0
+    state[S_EXPANDED] = expanded
+    return ST_NO_PATH, np.inf, heap_k, heap_n
 
 
 @njit(cache=True)
@@ -312,103 +353,3 @@ def reconstruct(parent, offsets, start, goal, max_len):
         if n > max_len:
             break
     return out[:n][::-1].copy()
-
-
-# ----------------------------------------------------------------- raycasting
-@njit(cache=True)
-def _voxel_blocked(blocked, nx, ny, nz, i, j, k):
-    if i < 0 or j < 0 or k < 0 or i >= nx or j >= ny or k >= nz:
-        return True
-    return blocked[((i + 1) * (ny + 2) + (j + 1)) * (nz + 2) + (k + 1)] != 0
-
-
-@njit(cache=True)
-def segment_free(blocked, nx, ny, nz, origin, res, p, q):
-    """Exact supercover voxel traversal (Amanatides & Woo 1987) from p to q (metres).
-
-    True if every voxel the closed segment touches is free.  Where the segment
-    passes exactly through a voxel edge or corner, all voxels sharing it are
-    checked (the same no-corner-cutting rule the grid search uses).  Outside the
-    grid counts as blocked.
-    """
-    u0 = np.empty(3)
-    d = np.empty(3)
-    cur = np.empty(3, dtype=np.int64)
-    end = np.empty(3, dtype=np.int64)
-    step = np.empty(3, dtype=np.int64)
-    tmax = np.empty(3)
-    tdelta = np.empty(3)
-    for a in range(3):
-        u0[a] = (p[a] - origin[a]) / res[a]
-        u1 = (q[a] - origin[a]) / res[a]
-        d[a] = u1 - u0[a]
-        cur[a] = int(np.floor(u0[a]))
-        end[a] = int(np.floor(u1))
-        if d[a] > 0:
-            step[a] = 1
-            tmax[a] = (cur[a] + 1 - u0[a]) / d[a]
-            tdelta[a] = 1.0 / d[a]
-        elif d[a] < 0:
-            step[a] = -1
-            tmax[a] = (u0[a] - cur[a]) / -d[a]
-            tdelta[a] = -1.0 / d[a]
-        else:
-            step[a] = 0
-            tmax[a] = np.inf
-            tdelta[a] = np.inf
-    if _voxel_blocked(blocked, nx, ny, nz, cur[0], cur[1], cur[2]):
-        return False
-    n_steps = abs(end[0] - cur[0]) + abs(end[1] - cur[1]) + abs(end[2] - cur[2])
-    eps = 1e-9
-    it = 0
-    while it < n_steps:
-        tmin = min(tmax[0], min(tmax[1], tmax[2]))
-        if tmin > 1.0 + eps:
-            break
-        # axes crossing a boundary at (numerically) the same parameter
-        ax0 = tmax[0] <= tmin + eps
-        ax1 = tmax[1] <= tmin + eps
-        ax2 = tmax[2] <= tmin + eps
-        s0 = step[0] if ax0 else 0
-        s1 = step[1] if ax1 else 0
-        s2 = step[2] if ax2 else 0
-        # every voxel of the box spanned by cur and cur + s must be free
-        for a in range(0, (1 if s0 == 0 else 2)):
-            for b in range(0, (1 if s1 == 0 else 2)):
-                for c in range(0, (1 if s2 == 0 else 2)):
-                    if a == 0 and b == 0 and c == 0:
-                        continue
-                    if _voxel_blocked(blocked, nx, ny, nz, cur[0] + a * s0, cur[1] + b * s1, cur[2] + c * s2):
-                        return False
-        cur[0] += s0
-        cur[1] += s1
-        cur[2] += s2
-        it += (1 if s0 != 0 else 0) + (1 if s1 != 0 else 0) + (1 if s2 != 0 else 0)
-        if ax0:
-            tmax[0] += tdelta[0]
-        if ax1:
-            tmax[1] += tdelta[1]
-        if ax2:
-            tmax[2] += tdelta[2]
-    return True
-
-
-@njit(cache=True)
-def segments_free(blocked, nx, ny, nz, origin, res, P, Q):
-    """:func:`segment_free` for each row pair of P and Q."""
-    out = np.empty(P.shape[0], dtype=np.bool_)
-    for i in range(P.shape[0]):
-        out[i] = segment_free(blocked, nx, ny, nz, origin, res, P[i], Q[i])
-    return out
-
-
-@njit(cache=True)
-def points_free(blocked, nx, ny, nz, origin, res, P):
-    """True where the voxel containing each point is free (outside = blocked)."""
-    out = np.empty(P.shape[0], dtype=np.bool_)
-    for n in range(P.shape[0]):
-        i = int(np.floor((P[n, 0] - origin[0]) / res[0]))
-        j = int(np.floor((P[n, 1] - origin[1]) / res[1]))
-        k = int(np.floor((P[n, 2] - origin[2]) / res[2]))
-        out[n] = not _voxel_blocked(blocked, nx, ny, nz, i, j, k)
-    return out

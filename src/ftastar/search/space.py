@@ -11,8 +11,14 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..world import validity as V
 from ..world.grid import VoxelGrid
 from . import kernel as K
+from .interrupt import deferred_signals
+
+#: Expansions per compiled call; between calls Python handles pending signals (Ctrl-C).
+#: About 10-30 ms of search: the call overhead is invisible, the interrupt latency short.
+CHUNK_EXPANSIONS = 1 << 16
 
 
 @dataclass
@@ -63,14 +69,19 @@ class GridSearchSpace:
     blocked_padded : ndarray, uint8, shape ``grid.padded_shape``
         1 = blocked; the padding layer must be blocked.
     connectivity : {26, 18, 6}
+    occupancy : Occupancy, optional
+        The world's :class:`~ftastar.world.validity.Occupancy` of ``blocked_padded``
+        (built here if not given).
     """
 
-    def __init__(self, grid: VoxelGrid, blocked_padded: np.ndarray, connectivity: int = 26):
+    def __init__(self, grid: VoxelGrid, blocked_padded: np.ndarray, connectivity: int = 26,
+                 occupancy: V.Occupancy | None = None):
         if blocked_padded.shape != grid.padded_shape or blocked_padded.dtype != np.uint8:
             raise ValueError("blocked_padded must be uint8 with the grid's padded shape")
         self.grid = grid
         self.blocked = blocked_padded
-        self._flat = blocked_padded.reshape(-1)
+        self.occupancy = occupancy if occupancy is not None else V.make_occupancy(grid, blocked_padded)
+        self._flat = self.occupancy.blocked
         self.connectivity = connectivity
         self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27 = K.move_tables(
             grid.padded_shape, grid.resolution, connectivity
@@ -119,14 +130,23 @@ class GridSearchSpace:
         else:
             field = self._dummy
         limit = np.int64(max_expansions if max_expansions else np.iinfo(np.int64).max)
+        params = np.asarray(cost.params, dtype=np.float64)
+        state = np.zeros(K.N_STATE, dtype=np.int64)
         t0 = time.perf_counter()
-        status, goal_cost, expanded, hk, hn = K.astar_kernel(
-            self._flat, self.grid.padded_shape[1], self.grid.padded_shape[2], s, gl,
-            self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27, self.grid.resolution, self._octile,
-            int(cost.mode), field, np.asarray(cost.params, dtype=np.float64), int(cost.heuristic),
-            float(cost.heuristic_weight), g, stamp, parent, self._gen, *self._heap, limit,
-        )
-        self._heap = (hk, hn)
+        while True:
+            # one chunk of expansions with signals held back; a pending Ctrl-C is delivered between chunks
+            # (KeyboardInterrupt), and the query's state (this generation's buffers, heap, counters) is
+            # simply abandoned: the next query takes a new generation
+            with deferred_signals():
+                status, goal_cost, hk, hn = K.astar_kernel(
+                    self.occupancy, s, gl, self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27,
+                    self._octile, int(cost.mode), field, params, int(cost.heuristic), float(cost.heuristic_weight),
+                    g, stamp, parent, self._gen, *self._heap, state, limit, CHUNK_EXPANSIONS,
+                )
+            self._heap = (hk, hn)
+            if status != K.ST_MORE:
+                break
+        expanded = int(state[K.S_EXPANDED])
         if status == 1:
             flat = K.reconstruct(parent, self.offsets, s, gl, int(expanded) + 1)
             voxels = self.grid.padded_flat_to_voxel(flat)
@@ -139,16 +159,26 @@ class GridSearchSpace:
     # ------------------------------------------------------------- validity
     def segment_free(self, p_m, q_m) -> bool:
         """True if the straight segment p->q (metres) touches only free voxels."""
-        nx, ny, nz = self.grid.shape
-        return bool(K.segment_free(self._flat, nx, ny, nz, self.grid.origin, self.grid.resolution,
-                                   np.asarray(p_m, float), np.asarray(q_m, float)))
+        return bool(V.segment_free(self.occupancy, np.asarray(p_m, float), np.asarray(q_m, float)))
 
     def segments_free(self, P, Q) -> np.ndarray:
-        nx, ny, nz = self.grid.shape
-        return K.segments_free(self._flat, nx, ny, nz, self.grid.origin, self.grid.resolution,
-                               np.ascontiguousarray(P, float), np.ascontiguousarray(Q, float))
+        """:meth:`segment_free` for each row pair of P and Q (metres)."""
+        return V.segments_free(self.occupancy, np.ascontiguousarray(P, float), np.ascontiguousarray(Q, float))
 
     def points_free(self, P) -> np.ndarray:
-        nx, ny, nz = self.grid.shape
-        return K.points_free(self._flat, nx, ny, nz, self.grid.origin, self.grid.resolution,
-                             np.ascontiguousarray(np.atleast_2d(P), float))
+        """True where each point's voxel (rows of P, metres) is free."""
+        return V.points_free(self.occupancy, np.ascontiguousarray(np.atleast_2d(P), float))
+
+
+def space_for(world, connectivity: int = 26) -> GridSearchSpace:
+    """The (cached) :class:`GridSearchSpace` over a world's inflated occupancy.
+
+    Cached on the world per connectivity (``world.__dict__["_spaces"]``; dropping
+    that entry releases the search buffers).
+    """
+    cache = world.__dict__.setdefault("_spaces", {})
+    sp = cache.get(connectivity)
+    if sp is None or sp.blocked is not world.blocked:
+        sp = GridSearchSpace(world.grid, world.blocked, connectivity, occupancy=world.occupancy)
+        cache[connectivity] = sp
+    return sp

@@ -21,6 +21,7 @@ from .grid import VoxelGrid, check_memory
 from .movingai import VoxelMap, read_3dmap
 from .obstacles import Box, Cylinder, Ellipsoid, Obstacle, Sphere, rasterize, signed_distance_points
 from .scenario import WorldSpec
+from .validity import Occupancy, make_occupancy, points_free, segment_free, segments_free
 
 
 def obstacle_from_spec(spec) -> Obstacle:
@@ -61,32 +62,37 @@ class World:
     voxel_map: VoxelMap | None = None
     terrain: object | None = None
     timings: dict = field(default_factory=dict)
-    _space: object | None = None
     _voxel_tree: object | None = None
+    _occupancy: tuple | None = None  # (the blocked array it was built from, Occupancy)
 
     # ---------------------------------------------------------- validity
     @property
-    def space(self):
-        """The :class:`~ftastar.search.GridSearchSpace` over the inflated grid (lazy)."""
-        if self._space is None:
-            from ..search import GridSearchSpace
+    def occupancy(self) -> Occupancy:
+        """The inflated occupancy as one :class:`~ftastar.world.validity.Occupancy` (built once, a view).
 
-            self._space = GridSearchSpace(self.grid, self.blocked)
-        return self._space
+        Compiled planners take this object; the search space is
+        :func:`ftastar.search.space_for(world) <ftastar.search.space_for>`.
+        """
+        if self._occupancy is None or self._occupancy[0] is not self.blocked:
+            self._occupancy = (self.blocked, make_occupancy(self.grid, self.blocked))
+        return self._occupancy[1]
 
     def is_free(self, points_m) -> np.ndarray:
         """True where a point's voxel is free in the inflated grid (outside = blocked)."""
-        return self.space.points_free(points_m)
+        P = np.ascontiguousarray(np.atleast_2d(np.asarray(points_m, dtype=np.float64)))
+        return points_free(self.occupancy, P)
 
     def segment_free(self, p_m, q_m) -> bool:
-        return self.space.segment_free(p_m, q_m)
+        """True if the straight segment p -> q (metres) touches only free (inflated-grid) voxels."""
+        return bool(segment_free(self.occupancy, np.asarray(p_m, dtype=np.float64),
+                                 np.asarray(q_m, dtype=np.float64)))
 
     def polyline_free(self, points_m) -> bool:
         """True if every segment of a polyline touches only free (inflated-grid) voxels."""
-        P = np.asarray(points_m, dtype=np.float64)
+        P = np.ascontiguousarray(points_m, dtype=np.float64)
         if len(P) < 2:
             return bool(np.all(self.is_free(P)))
-        return bool(np.all(self.space.segments_free(P[:-1], P[1:])))
+        return bool(np.all(segments_free(self.occupancy, P[:-1], P[1:])))
 
     # ---------------------------------------------------------- clearance
     def clearance(self, points_m) -> np.ndarray:

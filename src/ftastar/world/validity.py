@@ -1,0 +1,263 @@
+"""Validity of points and straight segments against a world's occupancy (one compiled traversal).
+
+Every planner, the pruning of eq. 27 and the smoothing check free space here,
+over ONE value object, :class:`Occupancy`, built once per world
+(``world.occupancy``).  It is a NamedTuple, so numba passes it to compiled code
+as a single argument; the functions below are compiled and may be called from
+compiled callers (``segment_free(occ, p, q)``) or from Python.
+
+Conventions: voxels are cell-centred boxes ``origin + [i, i+1) * res``; the
+occupancy is stored padded by one blocked layer (C order); a point or segment
+outside the grid is not free.
+
+The occupancy object is the seam for another storage (e.g. a block-sparse store):
+only :func:`voxel_blocked` and :func:`field_at` read the arrays directly.
+"""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+import numpy as np
+from numba import njit
+
+
+class Occupancy(NamedTuple):
+    """A world's inflated occupancy, as numba-passable value.
+
+    Attributes
+    ----------
+    blocked : ndarray, uint8, 1-D
+        Flat C-order padded occupancy, 1 = blocked; the padding layer is blocked.
+    shape : tuple of 3 int
+        Interior voxel counts ``(nx, ny, nz)``; the padded shape is ``shape + 2``.
+    origin : ndarray, float64, (3,)
+        World coordinates of the grid's lower corner, metres.
+    resolution : ndarray, float64, (3,)
+        Voxel edge lengths, metres.
+    """
+
+    blocked: np.ndarray
+    shape: tuple[int, int, int]
+    origin: np.ndarray
+    resolution: np.ndarray
+
+
+def make_occupancy(grid, blocked_padded: np.ndarray) -> Occupancy:
+    """The :class:`Occupancy` of a padded uint8 grid (a view: no copy of the voxels).
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+        Its shape, origin (m) and resolution (m).
+    blocked_padded : ndarray, uint8, shape ``grid.padded_shape``
+        1 = blocked.
+    """
+    b = np.asarray(blocked_padded)
+    if b.dtype != np.uint8 or b.shape != tuple(grid.padded_shape) or not b.flags.c_contiguous:
+        raise ValueError("blocked_padded must be C-contiguous uint8 with the grid's padded shape")
+    nx, ny, nz = (int(v) for v in grid.shape)
+    return Occupancy(b.reshape(-1), (nx, ny, nz), np.ascontiguousarray(grid.origin, dtype=np.float64),
+                     np.ascontiguousarray(grid.resolution, dtype=np.float64))
+
+
+# ------------------------------------------------------------------ voxel lookup
+@njit(cache=True, inline="always")
+def padded_index(occ, i, j, k):
+    """Flat index of voxel (i, j, k) in the padded layout (i, j, k may be -1 .. n)."""
+    _, ny, nz = occ.shape
+    return ((i + 1) * (ny + 2) + (j + 1)) * (nz + 2) + (k + 1)
+
+
+@njit(cache=True, inline="always")
+def inside(occ, i, j, k):
+    """True if voxel (i, j, k) is inside the grid."""
+    nx, ny, nz = occ.shape
+    return 0 <= i < nx and 0 <= j < ny and 0 <= k < nz
+
+
+@njit(cache=True)
+def voxel_blocked(occ, i, j, k):
+    """True if voxel (i, j, k) is blocked or outside the grid."""
+    if not inside(occ, i, j, k):
+        return True
+    return occ.blocked[padded_index(occ, i, j, k)] != 0
+
+
+@njit(cache=True, inline="always")
+def field_at(field, occ, i, j, k):
+    """Value of a padded per-voxel field at voxel (i, j, k) (inside the grid)."""
+    return field[padded_index(occ, i, j, k)]
+
+
+@njit(cache=True)
+def point_free(occ, x, y, z):
+    """True if the voxel containing the point (x, y, z) (metres) is free."""
+    i = int(np.floor((x - occ.origin[0]) / occ.resolution[0]))
+    j = int(np.floor((y - occ.origin[1]) / occ.resolution[1]))
+    k = int(np.floor((z - occ.origin[2]) / occ.resolution[2]))
+    return not voxel_blocked(occ, i, j, k)
+
+
+@njit(cache=True)
+def points_free(occ, P):
+    """True where the voxel containing each point (rows of P, metres) is free (outside = blocked)."""
+    out = np.empty(P.shape[0], dtype=np.bool_)
+    for n in range(P.shape[0]):
+        out[n] = point_free(occ, P[n, 0], P[n, 1], P[n, 2])
+    return out
+
+
+# ------------------------------------------------------------------ the traversal
+_MODE_FREE = 0  # stop at the first blocked (or outside) voxel
+_MODE_MAX = 1  # maximum of a field over the voxels inside the grid
+_MODE_LIST = 2  # record every voxel
+
+
+@njit(cache=True, inline="always")
+def _visit(occ, field, mode, i, j, k, acc, out, n_out):
+    """One voxel of the traversal; returns (stop, acc, n_out)."""
+    if mode == _MODE_FREE:
+        return voxel_blocked(occ, i, j, k), acc, n_out
+    if mode == _MODE_MAX:
+        if inside(occ, i, j, k):
+            v = float(field_at(field, occ, i, j, k))
+            if v > acc:
+                acc = v
+        return False, acc, n_out
+    if n_out < out.shape[0]:
+        out[n_out, 0] = i
+        out[n_out, 1] = j
+        out[n_out, 2] = k
+    return False, acc, n_out + 1
+
+
+@njit(cache=True, inline="always")
+def _traverse(occ, p, q, field, mode, out):
+    """Exact supercover voxel traversal (Amanatides & Woo 1987) of the closed segment p -> q (metres).
+
+    Visits the voxel of p, then at each boundary crossing every voxel of the box
+    spanned by the current voxel and the next: where the segment passes exactly
+    through a voxel edge or corner, all voxels sharing it are visited (the grid
+    search's no-corner-cutting rule).  Returns ``(stopped, acc, n_out)``.
+    """
+    origin = occ.origin
+    res = occ.resolution
+    u0 = np.empty(3)
+    d = np.empty(3)
+    cur = np.empty(3, dtype=np.int64)
+    end = np.empty(3, dtype=np.int64)
+    step = np.empty(3, dtype=np.int64)
+    tmax = np.empty(3)
+    tdelta = np.empty(3)
+    for a in range(3):
+        u0[a] = (p[a] - origin[a]) / res[a]
+        u1 = (q[a] - origin[a]) / res[a]
+        d[a] = u1 - u0[a]
+        cur[a] = int(np.floor(u0[a]))
+        end[a] = int(np.floor(u1))
+        if d[a] > 0:
+            step[a] = 1
+            tmax[a] = (cur[a] + 1 - u0[a]) / d[a]
+            tdelta[a] = 1.0 / d[a]
+        elif d[a] < 0:
+            step[a] = -1
+            tmax[a] = (u0[a] - cur[a]) / -d[a]
+            tdelta[a] = -1.0 / d[a]
+        else:
+            step[a] = 0
+            tmax[a] = np.inf
+            tdelta[a] = np.inf
+    acc = -np.inf
+    n_out = 0
+    stop, acc, n_out = _visit(occ, field, mode, cur[0], cur[1], cur[2], acc, out, n_out)
+    if stop:
+        return True, acc, n_out
+    n_steps = abs(end[0] - cur[0]) + abs(end[1] - cur[1]) + abs(end[2] - cur[2])
+    eps = 1e-9
+    it = 0
+    while it < n_steps:
+        tmin = min(tmax[0], min(tmax[1], tmax[2]))
+        if tmin > 1.0 + eps:
+            break
+        # axes crossing a boundary at (numerically) the same parameter
+        ax0 = tmax[0] <= tmin + eps
+        ax1 = tmax[1] <= tmin + eps
+        ax2 = tmax[2] <= tmin + eps
+        s0 = step[0] if ax0 else 0
+        s1 = step[1] if ax1 else 0
+        s2 = step[2] if ax2 else 0
+        # every voxel of the box spanned by cur and cur + s
+        for a in range(0, (1 if s0 == 0 else 2)):
+            for b in range(0, (1 if s1 == 0 else 2)):
+                for c in range(0, (1 if s2 == 0 else 2)):
+                    if a == 0 and b == 0 and c == 0:
+                        continue
+                    stop, acc, n_out = _visit(occ, field, mode, cur[0] + a * s0, cur[1] + b * s1, cur[2] + c * s2,
+                                              acc, out, n_out)
+                    if stop:
+                        return True, acc, n_out
+        cur[0] += s0
+        cur[1] += s1
+        cur[2] += s2
+        it += (1 if s0 != 0 else 0) + (1 if s1 != 0 else 0) + (1 if s2 != 0 else 0)
+        if ax0:
+            tmax[0] += tdelta[0]
+        if ax1:
+            tmax[1] += tdelta[1]
+        if ax2:
+            tmax[2] += tdelta[2]
+    return False, acc, n_out
+
+
+# read-only constants frozen into the compiled callers (no allocation per call)
+_NO_FIELD = np.zeros(1, dtype=np.float32)
+_NO_OUT = np.zeros((0, 3), dtype=np.int64)
+
+
+@njit(cache=True)
+def segment_free(occ, p, q):
+    """True if every voxel the closed segment p -> q (metres) touches is free (outside = blocked)."""
+    stopped, _, _ = _traverse(occ, p, q, _NO_FIELD, _MODE_FREE, _NO_OUT)
+    return not stopped
+
+
+@njit(cache=True)
+def segments_free(occ, P, Q):
+    """:func:`segment_free` for each row pair of P and Q (metres)."""
+    out = np.empty(P.shape[0], dtype=np.bool_)
+    for i in range(P.shape[0]):
+        out[i] = segment_free(occ, P[i], Q[i])
+    return out
+
+
+@njit(cache=True)
+def segment_max(field, occ, p, q):
+    """Maximum of a padded per-voxel field over the voxels the segment p -> q traverses.
+
+    The voxels are those :func:`segment_free` checks (the same traversal); voxels
+    outside the grid are skipped.  ``-inf`` if the segment lies wholly outside.
+    """
+    _, acc, _ = _traverse(occ, p, q, field, _MODE_MAX, _NO_OUT)
+    return acc
+
+
+@njit(cache=True)
+def _segment_voxels(occ, p, q, out):
+    _, _, n = _traverse(occ, p, q, _NO_FIELD, _MODE_LIST, out)
+    return n
+
+
+def segment_voxels(occ: Occupancy, p_m, q_m) -> np.ndarray:
+    """The voxels (int64 rows i, j, k, in traversal order) the segment p -> q touches.
+
+    The same set :func:`segment_free` checks and :func:`segment_max` reads; it may
+    include voxels outside the grid.
+    """
+    p = np.asarray(p_m, dtype=np.float64)
+    q = np.asarray(q_m, dtype=np.float64)
+    u = np.abs((q - p) / occ.resolution)
+    cap = int(4 * (np.ceil(u).sum() + 3))  # each crossing adds at most 7 voxels, at most one per unit per axis
+    out = np.empty((7 * cap, 3), dtype=np.int64)
+    n = _segment_voxels(occ, p, q, out)
+    return out[:n].copy()
