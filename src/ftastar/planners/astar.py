@@ -6,7 +6,7 @@ import time
 
 import numpy as np
 
-from ..search import HEUR_EUCLIDEAN, HEUR_OCTILE, HEUR_ZERO, CostModel
+from ..search import HEUR_EUCLIDEAN, HEUR_OCTILE, HEUR_ZERO, CostModel, space_for
 from .base import PlanningProblem, PlanResult
 from .registry import register
 
@@ -31,7 +31,7 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
     """Run the shared kernel for a problem and wrap the outcome as a PlanResult."""
     t_start = time.perf_counter() if t_start is None else t_start
     world = problem.world
-    space = world.space if connectivity == 26 else _space_with(world, connectivity)
+    space = space_for(world, connectivity)
     s = world.grid.world_to_voxel(problem.start_m[None])[0]
     g = world.grid.world_to_voxel(problem.goal_m[None])[0]
     out = space.search(s, g, cost, max_expansions=max_expansions)
@@ -44,15 +44,6 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
     wp = voxel_path_to_waypoints(problem, out.voxels)
     return PlanResult(name, "found", wp, expanded_nodes=out.expanded, search_time_s=out.search_time_s,
                       total_time_s=time.perf_counter() - t_start, stats=stats)
-
-
-def _space_with(world, connectivity):
-    from ..search import GridSearchSpace
-
-    cache = world.__dict__.setdefault("_spaces", {})
-    if connectivity not in cache:
-        cache[connectivity] = GridSearchSpace(world.grid, world.blocked, connectivity)
-    return cache[connectivity]
 
 
 @register("astar")
