@@ -7,9 +7,10 @@ from collections.abc import Callable
 
 import numpy as np
 
+from ..errors import InputError
 from ..search import GridSearchSpace
 from ..world.grid import VoxelGrid
-from ..world.movingai import read_3dmap, read_3dscen
+from ..world.movingai import VoxelMap, VoxelScenario, read_3dmap, read_3dscen
 
 MATCH_RTOL = 1e-3
 
@@ -23,6 +24,25 @@ def warm_up() -> float:
     return time.perf_counter() - t0
 
 
+def check_scenarios(vmap: VoxelMap, scens: list[VoxelScenario], scen_path: str) -> None:
+    """Raise InputError (``file:line``) unless every scenario fits the map.
+
+    Start and goal must be voxels inside the map and free; the listed optimum
+    must be a finite number >= 0 (``inf``/``nan`` are not optima).
+    """
+    shape = vmap.shape
+    for sc in scens:
+        where = f"{scen_path}:{sc.line}"
+        for which, v in (("start", sc.start), ("goal", sc.goal)):
+            if not all(0 <= int(c) < int(n) for c, n in zip(v, shape, strict=True)):
+                raise InputError(where, f"{which} voxel {tuple(v)} lies outside the map "
+                                        f"(0..{shape[0] - 1}, 0..{shape[1] - 1}, 0..{shape[2] - 1})")
+            if vmap.blocked[v[0], v[1], v[2]]:
+                raise InputError(where, f"{which} voxel {tuple(v)} is blocked in the map")
+        if not np.isfinite(sc.optimal) or sc.optimal < 0:
+            raise InputError(where, f"the optimal cost must be a finite number >= 0, got {sc.optimal:g}")
+
+
 def run_voxelbench(map_path: str, scen_path: str, limit: int | None = None, stride: int = 1,
                    on_result: Callable[[dict], None] | None = None) -> dict:
     """Solve every ``stride``-th scenario (at most ``limit``) and check it against the listed optimum.
@@ -30,11 +50,16 @@ def run_voxelbench(map_path: str, scen_path: str, limit: int | None = None, stri
     Returns ``{"map", "scenarios": [...], "summary": {...}}``; a scenario row has
     ``index, start, goal, cost, optimal, match, expanded, search_time_s``.
     """
+    if isinstance(stride, bool) or not isinstance(stride, int) or stride < 1:
+        raise InputError("--stride", f"must be an integer >= 1, got {stride!r}")
+    if limit is not None and (isinstance(limit, bool) or not isinstance(limit, int) or limit < 0):
+        raise InputError("--limit", f"must be an integer >= 0, got {limit!r}")
     t0 = time.perf_counter()
     vmap = read_3dmap(map_path)
     scens = read_3dscen(scen_path)
     load_s = time.perf_counter() - t0
-    scens = scens[::max(1, stride)]
+    check_scenarios(vmap, scens, str(scen_path))
+    scens = scens[::stride]
     if limit is not None:
         scens = scens[:limit]
     grid = VoxelGrid((0, 0, 0), (1, 1, 1), vmap.shape)
