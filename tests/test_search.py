@@ -166,3 +166,102 @@ def test_voxelbench_matches_published_optima(name, stride, limit):
     assert res["summary"]["scenarios"] == limit
     bad = [r for r in res["scenarios"] if not r["match"]]
     assert bad == []
+
+
+# ------------------------------------------------------------------ world.validity and eq. 27
+def _box_hits_segment(p, q, lo, hi, tol=1e-9):
+    """Slab test: does the closed segment p->q meet the closed box [lo, hi]?"""
+    t0, t1 = 0.0, 1.0
+    d = q - p
+    for a in range(3):
+        if abs(d[a]) < 1e-15:
+            if p[a] < lo[a] - tol or p[a] > hi[a] + tol:
+                return False
+            continue
+        ta, tb = sorted(((lo[a] - tol - p[a]) / d[a], (hi[a] + tol - p[a]) / d[a]))
+        t0, t1 = max(t0, ta), min(t1, tb)
+    return t0 <= t1
+
+
+def _dense_voxels(p, q, res, step_vox=1e-3):
+    n = int(np.ceil(np.abs((q - p) / res).max() / step_vox)) + 1
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return np.unique(np.floor((p + t * (q - p)) / res).astype(np.int64), axis=0)
+
+
+def _old_sampled_max(field3, p, q, res, step):
+    """The pre-fix eq. 27 reading: the field at samples every ``step`` metres (kept as the counter-example)."""
+    n = max(1, int(np.ceil(np.linalg.norm(q - p) / step)))
+    t = (np.arange(n + 1) / n)[:, None]
+    ijk = np.floor((p + t * (q - p)) / res).astype(np.int64)
+    return float(field3[tuple(ijk.T)].max())
+
+
+@pytest.mark.parametrize("res", [(1.0, 1.0, 1.0), (1.0, 1.5, 0.5)])
+def test_segment_voxels_are_the_exact_traversed_set(res):
+    """The traversal = every voxel dense sampling (1e-3 voxel) finds, plus only voxels the segment really touches."""
+    from ftastar.world.validity import make_occupancy, segment_voxels
+
+    res = np.asarray(res)
+    g = VoxelGrid((0, 0, 0), res, (10, 10, 10))
+    occ = make_occupancy(g, g.new_padded(np.uint8, 0, border=1))
+    rng = np.random.default_rng(11)
+    for _ in range(60):
+        p, q = rng.uniform(0.01, 9.99, size=(2, 3)) * res
+        trav = {tuple(v) for v in segment_voxels(occ, p, q)}
+        dense = {tuple(v) for v in _dense_voxels(p, q, res)}
+        assert dense <= trav
+        for v in trav - dense:  # only voxels clipped by less than the sampling step
+            lo = np.asarray(v) * res
+            assert _box_hits_segment(p, q, lo, lo + res)
+
+
+def test_segment_max_is_the_max_over_traversed_voxels_and_the_old_sampler_under_reads():
+    """Eq. 27 reads the exact maximum; sampling every 0.5 voxel misses clipped peak voxels."""
+    from ftastar.world.validity import make_occupancy, segment_max
+
+    n = 24
+    g = VoxelGrid((0, 0, 0), (1, 1, 1), (n, n, n))
+    occ = make_occupancy(g, g.new_padded(np.uint8, 0, border=1))
+    rng = np.random.default_rng(3)
+    # a unit safety-like field: Gaussian bumps of sigma' = 5 voxels around random centres
+    c = np.stack(np.meshgrid(*[np.arange(n) + 0.5] * 3, indexing="ij"), -1)
+    centres = rng.uniform(0, n, size=(6, 3))
+    field3 = np.exp(-((c[..., None, :] - centres) ** 2).sum(-1) / (2 * 5.0**2)).max(-1).astype(np.float32)
+    padded = g.new_padded(np.float32, 0, border=1)
+    VoxelGrid.interior(padded)[:] = field3
+    flat = padded.reshape(-1)
+    under = 0
+    trials = 150
+    for _ in range(trials):
+        p, q = rng.uniform(0.01, n - 0.01, size=(2, 3))
+        brute = float(field3[tuple(_dense_voxels(p, q, np.ones(3)).T)].max())
+        exact = float(segment_max(flat, occ, p, q))
+        assert exact >= brute  # every densely sampled voxel is traversed
+        assert exact - brute < 1e-3  # and nothing far from the segment is (corner clips only)
+        old = _old_sampled_max(field3, p, q, np.ones(3), 0.5)
+        under += old < brute - 1e-6  # the old reading fails the assertion above
+    assert under >= trials // 20, under
+
+
+def test_prune_rejects_a_shortcut_that_clips_a_high_potential_voxel():
+    """A shortcut grazing one high-field voxel corner (missed by 0.5-voxel samples) is not taken."""
+    from types import SimpleNamespace
+
+    from ftastar.path.prune import prune_waypoints
+    from ftastar.world.validity import make_occupancy
+
+    g = VoxelGrid((0, 0, 0), (1, 1, 1), (8, 8, 3))
+    world = SimpleNamespace(occupancy=make_occupancy(g, g.new_padded(np.uint8, 0, border=1)))
+    field = g.new_padded(np.float32, 0, border=1)
+    VoxelGrid.interior(field)[4, 3, 1] = 1.0  # one hot voxel [4,5) x [3,4) x [1,2)
+    # A -> C passes 0.05 voxel inside the hot voxel's corner (x + y = 7.05 crosses [4,5)x[3,4) near (4, 3.05))
+    C = np.array([7.05 - 0.5, 0.5, 1.5])
+    A = np.array([0.5, 7.05 - 0.5, 1.5])
+    B = np.array([0.5, 0.5, 1.5])  # around the hot voxel, far from it
+    hot_lo = np.array([4.0, 3.0, 1.0])
+    assert _box_hits_segment(A, C, hot_lo, hot_lo + 1)
+    assert _old_sampled_max(VoxelGrid.interior(field), A, C, np.ones(3), 0.5) == 0.0  # the old reading missed it
+    W = np.array([A, B, C])
+    assert list(prune_waypoints(world, W, field, tol=0.02)) == [0, 1, 2]
+    assert list(prune_waypoints(world, W, None)) == [0, 2]  # collision-free: without the field rule it prunes
