@@ -36,12 +36,12 @@ from ftastar.path.dubins import (
 )
 from ftastar.path.dubins3d import (
     Dubins3DPath,
-    _menger,  # numerical curvature of sampled points
     altitude_case,
     dubins3d_shortest,
     max_curvature_3d,
     max_curvature_and_pitch,
 )
+from ftastar.path.dubins3d.measure import _menger  # numerical curvature of sampled points
 
 TWO_PI = 2.0 * math.pi
 
@@ -328,12 +328,12 @@ def test_3d_vana_owen_against_ompl(ob):
 
 
 def test_compiled_search_matches_python_formulas():
-    """Tripwire for a stale numba cache (numba keys it on dubins3d.py only).
+    """Tripwire for a stale numba cache (numba keys it on dubins3d/kernels.py only).
 
     If this fails after editing ``dubins._words_core``, delete
-    ``src/ftastar/path/__pycache__/dubins3d.*`` (or touch dubins3d.py).
+    ``src/ftastar/path/dubins3d/__pycache__/kernels.*`` (or touch kernels.py).
     """
-    from ftastar.path import dubins3d as d3
+    from ftastar.path.dubins3d import kernels as d3
     from ftastar.path.dubins import _words_core
 
     rng = np.random.default_rng(17)

@@ -111,8 +111,8 @@ def _normalised_frame(q0, q1, rho) -> tuple[float, float, float]:
     return _mod2pi(q0[2] - theta), _mod2pi(q1[2] - theta), d
 
 
-# NOTE: compiled into the numba kernels of dubins3d.py, whose cache is keyed on
-# dubins3d.py only: after editing _words_core / _mod2pi*, touch dubins3d.py.
+# NOTE: compiled into the numba kernels of dubins3d/kernels.py, whose cache is keyed
+# on that file only: after editing _words_core / _mod2pi*, touch dubins3d/kernels.py.
 @register_jitable
 def _words_core(alpha: float, beta: float, d: float):
     """Segment lengths / rho of the six words in the canonical frame (NaN = infeasible).
