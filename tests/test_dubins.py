@@ -448,3 +448,72 @@ def test_numerical_checks_on_known_curves():
     assert pitch == pytest.approx(g, rel=1e-5)
     assert max_curvature_3d(P) == pytest.approx(math.cos(g) ** 2 / r, rel=1e-5)
     assert max_curvature_and_pitch(P[:1]) == (0.0, 0.0)
+
+
+# ------------------------------------------------------------------ shared helpers (one of each)
+def test_segment_headings_fill_rules_on_vertical_segments():
+    from ftastar.path.polyline import segment_headings
+
+    # east, up, up, north, up, north-west ... then a vertical tail
+    P = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 1], [1, 0, 2], [1, 1, 2], [1, 1, 3], [0, 2, 3], [0, 2, 5.0]])
+    e, n, nw = 0.0, math.pi / 2, 3 * math.pi / 4
+    assert segment_headings(P, fill="previous") == pytest.approx([e, e, e, n, n, nw, nw])
+    assert segment_headings(P, fill="next") == pytest.approx([e, n, n, n, nw, nw, nw])
+    assert segment_headings(P, fill="nearest") == pytest.approx([e, e, n, n, n, nw, nw])
+    # leading vertical segments take the first heading; an all-vertical line heads 0
+    assert segment_headings(P[1:], fill="previous")[:2] == pytest.approx([n, n])
+    assert np.all(segment_headings([[0, 0, 0], [0, 0, 1], [0, 0, 3]]) == 0.0)
+    with pytest.raises(ValueError):
+        segment_headings(P, fill="last")
+
+
+def test_headings_and_pitch_vertical_segment_keeps_the_previous_heading():
+    """Before: a vertical segment got heading atan2(0, 0) = 0, a spurious 90-degree jump here."""
+    from ftastar.path.polyline import headings_and_pitch
+
+    P = np.array([[0, 0, 0], [0, 1, 0], [0, 1, 1], [0, 2, 1.0]])
+    psi, theta = headings_and_pitch(P)
+    assert psi == pytest.approx([math.pi / 2] * 4)
+    assert theta == pytest.approx([0, math.pi / 2, 0, 0])
+
+
+def test_one_angle_wrap_in_python_and_numba():
+    from numba import njit
+
+    from ftastar.vehicle.guidance import wrap_to_pi
+
+    assert wrap_to_pi is wrap_angle
+    a = np.linspace(-20, 20, 2001)
+    ref = (a + math.pi) % (2 * math.pi) - math.pi
+    assert np.array_equal(wrap_angle(a), ref)
+    assert wrap_angle(math.pi) == -math.pi and wrap_angle(-math.pi) == -math.pi
+
+    @njit
+    def inside(x):
+        return wrap_angle(x)
+
+    assert np.array_equal(np.array([inside(float(x)) for x in a]), ref)
+
+
+def test_smoothing_start_equal_to_goal_is_a_zero_length_path():
+    """Improved FT-A* with start == goal used to raise IndexError in smoothing."""
+    from ftastar.path.smooth import dubins_smooth
+
+    p = np.array([5.0, 5.0, 5.0])
+    sm = dubins_smooth(None, np.array([p, p]), np.array([p]), [0, 0], 10.0, 0.3)
+    assert sm.ok and sm.samples.shape == (1, 5)
+    assert np.array_equal(sm.samples[0, :3], p) and len(sm.waypoints) == 1
+
+
+def test_plan_start_equal_to_goal_with_improved_ft_astar(tmp_path):
+    from contract import run_cli
+
+    y = tmp_path / "same.yaml"
+    y.write_text("name: same\nworld: {size: [30, 30, 20], resolution: 1.0, obstacles: []}\n"
+                 "start: [5, 5, 5]\ngoal: [5, 5, 5]\n")
+    proc = run_cli(["plan", str(y), "--planner", "improved-ft-astar", "--json"])
+    assert proc.returncode == 0, proc.stderr.decode()[-2000:]
+    import json
+
+    out = json.loads(proc.stdout)
+    assert out["status"] == "found" and out["length_m"] == 0.0

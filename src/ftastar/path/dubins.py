@@ -61,9 +61,15 @@ _ANGLE_SNAP_TANGENT = 1e-7
 _FEAS_EPS = 1e-10
 
 
+@register_jitable
 def wrap_angle(a):
-    """Wrap angle(s) in radians to ``[-pi, pi)``."""
-    return (np.asarray(a, dtype=np.float64) + math.pi) % TWO_PI - math.pi
+    """Wrap an angle or an array of angles (rad) to ``[-pi, pi)`` (floored modulo).
+
+    The one angle wrap of the project: plain Python on floats and numpy arrays,
+    and usable inside numba-compiled code (``register_jitable``; the vehicle's
+    guidance uses it as ``wrap_to_pi``).
+    """
+    return (a + math.pi) % TWO_PI - math.pi
 
 
 @register_jitable

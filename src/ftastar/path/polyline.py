@@ -34,24 +34,75 @@ def resample_polyline(points_m, max_step_m: float = 0.5) -> np.ndarray:
     return np.vstack([out, P[-1:]])
 
 
+FILL_RULES = ("previous", "next", "nearest")
+
+
+def segment_headings(points_m, min_horizontal_m: float = 1e-9, fill: str = "nearest") -> np.ndarray:
+    """Heading (rad, from +x counter-clockwise) of each segment of a polyline.
+
+    A segment whose horizontal length is at most ``min_horizontal_m`` (vertical
+    or zero-length) has no heading of its own; it takes that of a neighbouring
+    segment which has one: ``fill="previous"`` (the last one before it),
+    ``"next"`` (the first one after it) or ``"nearest"`` (ties go to the earlier
+    one).  Where the rule finds none (leading or trailing vertical segments) the
+    other side's nearest is used; if no segment has a heading, all are 0.
+
+    Parameters
+    ----------
+    points_m : (n, 3) array
+        Polyline vertices, metres.
+    min_horizontal_m : float
+        Horizontal length below which a segment counts as vertical, metres.
+    fill : {"previous", "next", "nearest"}
+
+    Returns
+    -------
+    ndarray, (n - 1,)
+    """
+    if fill not in FILL_RULES:
+        raise ValueError(f"fill must be one of {FILL_RULES}, got {fill!r}")
+    P = np.asarray(points_m, dtype=np.float64)
+    d = np.diff(P, axis=0)
+    psi = np.arctan2(d[:, 1], d[:, 0])
+    valid = np.hypot(d[:, 0], d[:, 1]) > min_horizontal_m
+    if valid.all() or len(psi) == 0:
+        return psi
+    if not valid.any():
+        return np.zeros(len(psi))
+    n = len(psi)
+    ar = np.arange(n)
+    prev = np.maximum.accumulate(np.where(valid, ar, -1))  # last valid at or before i (-1: none)
+    nxt = np.minimum.accumulate(np.where(valid, ar, n)[::-1])[::-1]  # first valid at or after i (n: none)
+    if fill == "previous":
+        idx = np.where(prev >= 0, prev, nxt)
+    elif fill == "next":
+        idx = np.where(nxt < n, nxt, prev)
+    else:
+        use_prev = (prev >= 0) & ((nxt >= n) | (ar - prev <= nxt - ar))
+        idx = np.where(use_prev, prev, nxt)
+    return psi[idx]
+
+
 def headings_and_pitch(points_m) -> tuple[np.ndarray, np.ndarray]:
     """Heading (rad, from +x counter-clockwise) and pitch (rad, + climbing) per point.
 
     Taken from the segment leaving each point (the last point repeats the last
-    segment).  Zero-length segments inherit the previous direction.
+    segment).  Zero-length segments inherit the previous direction; vertical
+    segments keep their pitch and inherit the previous heading
+    (:func:`segment_headings` with ``fill="previous"``).
     """
     P = np.asarray(points_m, dtype=np.float64)
     if len(P) < 2:
         return np.zeros(len(P)), np.zeros(len(P))
     d = np.diff(P, axis=0)
     h = np.hypot(d[:, 0], d[:, 1])
-    psi = np.arctan2(d[:, 1], d[:, 0])
+    psi = segment_headings(P, 1e-9, fill="previous")
     theta = np.arctan2(d[:, 2], h)
     zero = np.linalg.norm(d, axis=1) < 1e-12
     if zero.any():
         idx = np.where(~zero, np.arange(len(d)), 0)
         np.maximum.accumulate(idx, out=idx)
-        psi, theta = psi[idx], theta[idx]
+        theta = theta[idx]
     return np.append(psi, psi[-1]), np.append(theta, theta[-1])
 
 

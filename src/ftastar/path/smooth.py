@@ -24,6 +24,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .dubins3d import dubins3d_shortest, max_curvature_and_pitch
+from .polyline import segment_headings
 
 
 @dataclass
@@ -40,17 +41,10 @@ class SmoothResult:
 
 def waypoint_headings(W: np.ndarray) -> np.ndarray:
     """Heading (rad) at each waypoint: bisector of the adjacent horizontal directions."""
-    d = np.diff(W, axis=0)
-    hlen = np.hypot(d[:, 0], d[:, 1])
-    seg = np.arctan2(d[:, 1], d[:, 0])
+    if len(W) < 2:
+        return np.zeros(len(W))
     # vertical-only segments take the heading of the nearest segment that has one
-    valid = hlen > 1e-9
-    if not valid.any():
-        seg[:] = 0.0
-    else:
-        idx = np.where(valid)[0]
-        nearest = idx[np.abs(np.arange(len(seg))[:, None] - idx[None, :]).argmin(axis=1)]
-        seg = seg[nearest]
+    seg = segment_headings(W, 1e-9, fill="nearest")
     h = np.empty(len(W))
     h[0], h[-1] = seg[0], seg[-1]
     a, b = seg[:-1], seg[1:]
@@ -113,6 +107,13 @@ def dubins_smooth(world, waypoints_m, raw_m, raw_index, rho_m: float, pitch_max_
         Bound of a climbing piece's horizontal radius, in units of ``rho``
         (keeps climbs as compact helices rather than huge circles).
     """
+    W0 = np.atleast_2d(np.asarray(waypoints_m, dtype=np.float64))
+    if len(W0) == 0:
+        raise ValueError("dubins_smooth needs at least one waypoint")
+    if len(W0) == 1 or np.all(np.abs(W0 - W0[0]) <= 1e-12):
+        # start == goal: a zero-length path is a normal result, one sample at the point, level, heading 0
+        one = np.concatenate([W0[0], [0.0, 0.0]])[None, :]
+        return SmoothResult(True, one, W0[:1].copy(), 0, "", 0.0, 0.0, {})
     W = [np.asarray(p, float) for p in relax_climbs(world, waypoints_m, pitch_max_rad)]
     idx = [int(i) for i in raw_index]
     raw = np.asarray(raw_m, float)
