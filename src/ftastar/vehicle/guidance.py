@@ -38,6 +38,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
+from ..path.dubins import wrap_angle as wrap_to_pi
 from .model import (
     AUV4DOF,
     P_IZ,
@@ -166,12 +167,6 @@ class ControllerGains:
 # ---------------------------------------------------------------------------
 # compiled building blocks
 # ---------------------------------------------------------------------------
-@njit(cache=True)
-def wrap_to_pi(a):
-    """Angle wrapped to [-pi, pi)."""
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
-
-
 @njit(cache=True)
 def los_course(e, pi_p, lookahead):
     """Lookahead-based LOS course command ``pi_p - atan(e / Delta)``."""
