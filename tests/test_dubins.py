@@ -333,8 +333,8 @@ def test_compiled_search_matches_python_formulas():
     If this fails after editing ``dubins._words_core``, delete
     ``src/ftastar/path/dubins3d/__pycache__/kernels.*`` (or touch kernels.py).
     """
-    from ftastar.path.dubins3d import kernels as d3
     from ftastar.path.dubins import _words_core
+    from ftastar.path.dubins3d import kernels as d3
 
     rng = np.random.default_rng(17)
     for _ in range(300):

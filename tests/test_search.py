@@ -138,7 +138,7 @@ def test_move_tables():
 def test_segment_free_matches_dense_sampling():
     rng = np.random.default_rng(5)
     blocked = rng.random((12, 12, 12)) < 0.08
-    g, space = make_space(blocked)
+    _g, space = make_space(blocked)
     for _ in range(300):
         p, q = rng.uniform(0.01, 11.99, size=(2, 3))
         t = np.linspace(0, 1, 4000)[:, None]

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from typing import Any
 
 import numpy as np
 
@@ -18,7 +19,7 @@ MATCH_RTOL = 1e-3
 def warm_up() -> float:
     """Load (or compile) the search kernel on a tiny grid; returns seconds taken."""
     t0 = time.perf_counter()
-    g = VoxelGrid((0, 0, 0), (1, 1, 1), (3, 3, 3))
+    g = VoxelGrid(np.zeros(3), np.ones(3), (3, 3, 3))
     b = g.new_padded(np.uint8, 0, border=1)
     GridSearchSpace(g, b).search((0, 0, 0), (2, 2, 2))
     return time.perf_counter() - t0
@@ -30,11 +31,12 @@ def check_scenarios(vmap: VoxelMap, scens: list[VoxelScenario], scen_path: str) 
     Start and goal must be voxels inside the map and free; the listed optimum
     must be a finite number >= 0 (``inf``/``nan`` are not optima).
     """
-    shape = vmap.shape
+    shape = np.asarray(vmap.blocked.shape, dtype=np.int64)
     for sc in scens:
         where = f"{scen_path}:{sc.line}"
         for which, v in (("start", sc.start), ("goal", sc.goal)):
-            if not all(0 <= int(c) < int(n) for c, n in zip(v, shape, strict=True)):
+            ijk = np.asarray(v, dtype=np.int64)
+            if bool(np.any(ijk < 0)) or bool(np.any(ijk >= shape)):
                 raise InputError(where, f"{which} voxel {tuple(v)} lies outside the map "
                                         f"(0..{shape[0] - 1}, 0..{shape[1] - 1}, 0..{shape[2] - 1})")
             if vmap.blocked[v[0], v[1], v[2]]:
@@ -62,12 +64,12 @@ def run_voxelbench(map_path: str, scen_path: str, limit: int | None = None, stri
     scens = scens[::stride]
     if limit is not None:
         scens = scens[:limit]
-    grid = VoxelGrid((0, 0, 0), (1, 1, 1), vmap.shape)
+    grid = VoxelGrid(np.zeros(3), np.ones(3), vmap.shape)
     blocked = grid.new_padded(np.uint8, 0, border=1)
     VoxelGrid.interior(blocked)[:] = vmap.blocked
     space = GridSearchSpace(grid, blocked)
     warm_s = warm_up()
-    rows = []
+    rows: list[dict[str, Any]] = []
     for sc in scens:
         out = space.search(sc.start, sc.goal)
         match = bool(np.isfinite(out.cost) and abs(out.cost - sc.optimal) <= MATCH_RTOL * sc.optimal)
@@ -77,8 +79,8 @@ def run_voxelbench(map_path: str, scen_path: str, limit: int | None = None, stri
         rows.append(row)
         if on_result:
             on_result(row)
-    total = sum(r["search_time_s"] for r in rows)
-    exp = sum(r["expanded"] for r in rows)
+    total = float(sum(float(r["search_time_s"]) for r in rows))
+    exp = int(sum(int(r["expanded"]) for r in rows))
     summary = {"scenarios": len(rows), "mismatches": sum(not r["match"] for r in rows),
                "total_search_s": total, "expanded": exp, "exp_per_s": exp / total if total > 0 else 0.0,
                "map_load_s": load_s, "warm_up_s": warm_s}

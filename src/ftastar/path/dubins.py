@@ -360,7 +360,8 @@ class DubinsPath:
     def __post_init__(self) -> None:
         if self.word not in _WORD_SIGNS:
             raise ValueError(f"word must be one of {WORDS}, got {self.word!r}")
-        pose = tuple(float(v) for v in self.start)
+        x0, y0, th0 = (float(v) for v in self.start)
+        pose = (x0, y0, th0)
         knots = [pose]
         for sign, seg in zip(_WORD_SIGNS[self.word], self.segment_lengths):
             pose = _advance(*pose, sign / self.rho, seg)

@@ -364,7 +364,6 @@ class _ColonyPlanner:
             return bad
         w = problem.world
         g = w.grid
-        nx, ny, nz = g.shape
         _, py, pz = g.padded_shape
         flat = w.blocked.reshape(-1)
         offsets, deltas, _lengths, boxmask, nbr27 = move_tables(g.padded_shape, g.resolution, 26)

@@ -167,6 +167,7 @@ def _build_vana(P: _Problem, case: str, R: float, rv: float, sgn: float, phi: fl
     q0, q1 = P.q0, P.q1
     # same arithmetic as the search (_nb_pre_S / word_len, frame at the start position)
     th = P.th0 + sgn * phi
+    w: tuple[float, float, float] | None
     if word is None:
         x = sgn * R * (math.sin(th) - math.sin(P.th0))
         y = -sgn * R * (math.cos(th) - math.cos(P.th0))
