@@ -41,6 +41,7 @@ import time
 import numpy as np
 from numba import njit
 
+from ..world.validity import Occupancy
 from ..world.validity import point_free as _point_free
 from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
@@ -70,8 +71,16 @@ def available_planners() -> list[str]:
     return sorted(out)
 
 
+# OMPL calls these from Python once per check: they take the occupancy's fields (``*world.occupancy``),
+# which numba types in C, and rebuild the Occupancy inside (a NamedTuple argument costs ~3 us per call).
 @njit(cache=True)
-def _motion_free(occ, ax, ay, az, bx, by, bz):
+def _state_free(blocked, shape, origin, res, x, y, z):
+    return _point_free(Occupancy(blocked, shape, origin, res), x, y, z)
+
+
+@njit(cache=True)
+def _motion_free(blocked, shape, origin, res, ax, ay, az, bx, by, bz):
+    occ = Occupancy(blocked, shape, origin, res)
     p = np.empty(3)
     q = np.empty(3)
     p[0] = ax
@@ -195,10 +204,10 @@ class OMPLPlanner:
         si = ob.SpaceInformation(space)
 
         def state_ok(s):
-            return _point_free(occ, s[0], s[1], s[2])
+            return _state_free(*occ, s[0], s[1], s[2])
 
         def motion_ok(ax, ay, az, bx, by, bz):
-            return _motion_free(occ, ax, ay, az, bx, by, bz)
+            return _motion_free(*occ, ax, ay, az, bx, by, bz)
 
         # compile (or load) the checkers before OMPL's clock starts
         motion_ok(*problem.start_m, *problem.start_m)
