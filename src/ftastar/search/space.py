@@ -173,10 +173,10 @@ class GridSearchSpace:
 def space_for(world, connectivity: int = 26) -> GridSearchSpace:
     """The (cached) :class:`GridSearchSpace` over a world's inflated occupancy.
 
-    Cached on the world per connectivity (``world.__dict__["_spaces"]``; dropping
-    that entry releases the search buffers).
+    Cached on the world per connectivity (``world.caches.search_spaces``;
+    ``world.caches.clear()`` releases the search buffers).
     """
-    cache = world.__dict__.setdefault("_spaces", {})
+    cache = world.caches.search_spaces
     sp = cache.get(connectivity)
     if sp is None or sp.blocked is not world.blocked:
         sp = GridSearchSpace(world.grid, world.blocked, connectivity, occupancy=world.occupancy)
