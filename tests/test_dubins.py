@@ -41,7 +41,7 @@ from ftastar.path.dubins3d import (
     max_curvature_3d,
     max_curvature_and_pitch,
 )
-from ftastar.path.dubins3d.measure import _menger  # numerical curvature of sampled points
+from ftastar.path.dubins3d.measure import menger_curvature
 
 TWO_PI = 2.0 * math.pi
 
@@ -169,7 +169,7 @@ def test_2d_samples_spacing_endpoints_and_curvature():
         assert _angle_err(S[-1, 2], q1[2]) <= 1e-9
         assert np.hypot(*np.diff(S[:, :2], axis=0).T).max() <= step * (1 + 1e-12)
         # numerical curvature of the sampled positions never exceeds 1/rho
-        assert _menger(S[:, :2]).max() <= (1.0 / rho) * (1.0 + 1e-6)
+        assert menger_curvature(S[:, :2]).max() <= (1.0 / rho) * (1.0 + 1e-6)
         # heading is continuous and agrees with the direction of travel
         assert np.abs(np.diff(S[:, 2])).max() <= step / rho * (1 + 1e-9) + 1e-12
         kap = path.curvature_profile(step)
@@ -330,10 +330,10 @@ def test_3d_vana_owen_against_ompl(ob):
 def test_compiled_search_matches_python_formulas():
     """Tripwire for a stale numba cache (numba keys it on dubins3d/kernels.py only).
 
-    If this fails after editing ``dubins._words_core``, delete
+    If this fails after editing ``dubins.words_core``, delete
     ``src/ftastar/path/dubins3d/__pycache__/kernels.*`` (or touch kernels.py).
     """
-    from ftastar.path.dubins import _words_core
+    from ftastar.path.dubins import words_core
     from ftastar.path.dubins3d import kernels as d3
 
     rng = np.random.default_rng(17)
@@ -342,10 +342,10 @@ def test_compiled_search_matches_python_formulas():
         D, rho = rng.uniform(0, 20), rng.uniform(0.2, 5)
         e = 10 ** rng.uniform(-6, 3)
         R = rho * (1 + e)
-        ref = [R * sum(w) for w in _words_core(a, b, D / R)]
-        got = [d3._nb_branch_S(math.log(e), i, 0.0, a, b, D, rho) for i in range(6)]
+        ref = [R * sum(w) for w in words_core(a, b, D / R)]
+        got = [d3.nb_branch_S(math.log(e), i, 0.0, a, b, D, rho) for i in range(6)]
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * R)
-        assert d3._nb_shortest(a, b, D / R) * R == pytest.approx(np.nanmin(ref), rel=1e-12, abs=1e-12 * R)
+        assert d3.nb_shortest(a, b, D / R) * R == pytest.approx(np.nanmin(ref), rel=1e-12, abs=1e-12 * R)
 
 
 def test_speed_is_reasonable():

@@ -73,7 +73,7 @@ def wrap_angle(a):
 
 
 @register_jitable
-def _mod2pi(a: float) -> float:
+def mod2pi(a: float) -> float:
     r = a % TWO_PI  # floored: in [0, 2 pi]
     if r > TWO_PI - _ANGLE_SNAP or r < _ANGLE_SNAP:
         r = 0.0
@@ -82,14 +82,14 @@ def _mod2pi(a: float) -> float:
 
 @register_jitable
 def _mod2pi_tol(a: float, below_2pi: float) -> float:
-    """:func:`_mod2pi` snapping angles within ``below_2pi`` under 2 pi to 0."""
+    """:func:`mod2pi` snapping angles within ``below_2pi`` under 2 pi to 0."""
     r = a % TWO_PI
     if r > TWO_PI - below_2pi or r < _ANGLE_SNAP:
         r = 0.0
     return r
 
 
-def _check_rho(rho: float) -> float:
+def check_rho(rho: float) -> float:
     rho = float(rho)
     if not (rho > 0.0) or not math.isfinite(rho):
         raise ValueError(
@@ -108,19 +108,19 @@ def _as_pose(q: Sequence[float], name: str) -> tuple[float, float, float]:
     return (x, y, th)
 
 
-def _normalised_frame(q0, q1, rho) -> tuple[float, float, float]:
+def normalised_frame(q0, q1, rho) -> tuple[float, float, float]:
     """(alpha, beta, d): headings relative to the q0->q1 chord and distance / rho."""
     dx, dy = q1[0] - q0[0], q1[1] - q0[1]
     d = math.hypot(dx, dy) / rho
     # Chord direction is arbitrary when the points coincide; 0 keeps alpha = th0.
     theta = math.atan2(dy, dx) if d > 0.0 else 0.0
-    return _mod2pi(q0[2] - theta), _mod2pi(q1[2] - theta), d
+    return mod2pi(q0[2] - theta), mod2pi(q1[2] - theta), d
 
 
 # NOTE: compiled into the numba kernels of dubins3d/kernels.py, whose cache is keyed
-# on that file only: after editing _words_core / _mod2pi*, touch dubins3d/kernels.py.
+# on that file only: after editing words_core / mod2pi*, touch dubins3d/kernels.py.
 @register_jitable
-def _words_core(alpha: float, beta: float, d: float):
+def words_core(alpha: float, beta: float, d: float):
     """Segment lengths / rho of the six words in the canonical frame (NaN = infeasible).
 
     Canonical frame: start at the origin with heading ``alpha``, goal at
@@ -144,11 +144,11 @@ def _words_core(alpha: float, beta: float, d: float):
     # LSL: outer tangent of the two left circles, parallel to the centre line
     # (coincident circles: a single arc, the "tangent" is the start heading).
     th = math.atan2(ly, lx) if abs(lx) + abs(ly) > 1e-13 else alpha
-    lsl = (_mod2pi(th - alpha), math.hypot(lx, ly), _mod2pi(beta - th))
+    lsl = (mod2pi(th - alpha), math.hypot(lx, ly), mod2pi(beta - th))
 
     # RSR: outer tangent of the two right circles.
     th = math.atan2(ry, rx) if abs(rx) + abs(ry) > 1e-13 else alpha
-    rsr = (_mod2pi(alpha - th), math.hypot(rx, ry), _mod2pi(th - beta))
+    rsr = (mod2pi(alpha - th), math.hypot(rx, ry), mod2pi(th - beta))
 
     # Inner tangents need p^2 = D^2 - 4 >= 0, with D^2 - 4 = x^2 + y^2 - 4 and
     # y^2 - 4 = -(2 + ca + cb) * (2 sin^2(a/2) + 2 sin^2(b/2)) (no cancellation).
@@ -178,7 +178,7 @@ def _words_core(alpha: float, beta: float, d: float):
     rlr = (nan, nan, nan)
     if abs(c) <= 1.0 + _FEAS_EPS:
         tol = _ANGLE_SNAP_TANGENT if abs(c) > 1.0 - 1e-12 else _ANGLE_SNAP
-        p = _mod2pi(TWO_PI - math.acos(min(1.0, max(-1.0, c))))
+        p = mod2pi(TWO_PI - math.acos(min(1.0, max(-1.0, c))))
         t = _mod2pi_tol(alpha - math.atan2(ry, rx) + 0.5 * p, tol)
         rlr = (t, p, _mod2pi_tol(alpha - beta - t + p, tol))
 
@@ -187,15 +187,15 @@ def _words_core(alpha: float, beta: float, d: float):
     lrl = (nan, nan, nan)
     if abs(c) <= 1.0 + _FEAS_EPS:
         tol = _ANGLE_SNAP_TANGENT if abs(c) > 1.0 - 1e-12 else _ANGLE_SNAP
-        p = _mod2pi(TWO_PI - math.acos(min(1.0, max(-1.0, c))))
+        p = mod2pi(TWO_PI - math.acos(min(1.0, max(-1.0, c))))
         t = _mod2pi_tol(math.atan2(ly, lx) - alpha + 0.5 * p, tol)
         lrl = (t, p, _mod2pi_tol(beta - alpha - t + p, tol))
     return (lsl, rsr, lsr, rsl, rlr, lrl)
 
 
-def _words_normalised(alpha: float, beta: float, d: float) -> list[tuple[float, float, float] | None]:
-    """:func:`_words_core` with ``None`` for infeasible words."""
-    return [None if w[0] != w[0] else w for w in _words_core(alpha, beta, d)]
+def words_normalised(alpha: float, beta: float, d: float) -> list[tuple[float, float, float] | None]:
+    """:func:`words_core` with ``None`` for infeasible words."""
+    return [None if w[0] != w[0] else w for w in words_core(alpha, beta, d)]
 
 
 def _mod2pi_array(a: np.ndarray, below_2pi=_ANGLE_SNAP) -> np.ndarray:
@@ -204,7 +204,7 @@ def _mod2pi_array(a: np.ndarray, below_2pi=_ANGLE_SNAP) -> np.ndarray:
 
 
 def words_normalised_array(alpha, beta, d) -> np.ndarray:
-    """Vectorised :func:`_words_normalised`; arguments broadcast against each other.
+    """Vectorised :func:`words_normalised`; arguments broadcast against each other.
 
     Used by the 3D solver, which sweeps the horizontal turning radius ``R``
     (so ``d = D / R``) and the start heading of pre-turned paths.
@@ -274,7 +274,7 @@ def words_normalised_array(alpha, beta, d) -> np.ndarray:
 def word_domain_boundaries(alpha: float, beta: float) -> list[float]:
     """Normalised distances ``d > 0`` where LSR, RSL, RLR or LRL start/stop existing.
 
-    The feasibility tests of :func:`_words_normalised` are quadratics in
+    The feasibility tests of :func:`words_normalised` are quadratics in
     ``d``; their roots are where a word's length jumps to/from "infeasible",
     which the 3D radius search must not step over.
     """
@@ -488,27 +488,27 @@ def dubins_words(
         the word cannot join the poses (CSC inner tangents need separated
         circles, CCC words need end circles closer than ``4 rho``).
     """
-    rho = _check_rho(rho)
+    rho = check_rho(rho)
     q0, q1 = _as_pose(q0, "q0"), _as_pose(q1, "q1")
-    raw = _words_normalised(*_normalised_frame(q0, q1, rho))
+    raw = words_normalised(*normalised_frame(q0, q1, rho))
     return {w: (None if v is None else _scaled(v, rho)) for w, v in zip(WORDS, raw)}
 
 
 def dubins_path(q0: Sequence[float], q1: Sequence[float], rho: float, word: str) -> DubinsPath | None:
     """The Dubins path of a given ``word`` between two poses, or ``None`` if infeasible."""
-    rho = _check_rho(rho)
+    rho = check_rho(rho)
     if word not in _WORD_SIGNS:
         raise ValueError(f"word must be one of {WORDS}, got {word!r}")
     q0, q1 = _as_pose(q0, "q0"), _as_pose(q1, "q1")
-    w = _words_normalised(*_normalised_frame(q0, q1, rho))[WORDS.index(word)]
+    w = words_normalised(*normalised_frame(q0, q1, rho))[WORDS.index(word)]
     if w is None:
         return None
     return DubinsPath(q0, q1, rho, word, _scaled(w, rho))
 
 
-def _shortest_normalised(q0, q1, rho) -> tuple[int, tuple[float, float, float]]:
+def shortest_normalised(q0, q1, rho) -> tuple[int, tuple[float, float, float]]:
     best_i, best, best_len = -1, (0.0, 0.0, 0.0), math.inf
-    for i, w in enumerate(_words_core(*_normalised_frame(q0, q1, rho))):
+    for i, w in enumerate(words_core(*normalised_frame(q0, q1, rho))):
         n = w[0] + w[1] + w[2]
         if n < best_len:  # False for NaN (infeasible)
             best_i, best, best_len = i, w, n
@@ -537,14 +537,14 @@ def dubins_shortest(q0: Sequence[float], q1: Sequence[float], rho: float) -> Dub
     ValueError
         If ``rho`` is not a finite positive number or a pose is malformed.
     """
-    rho = _check_rho(rho)
+    rho = check_rho(rho)
     q0, q1 = _as_pose(q0, "q0"), _as_pose(q1, "q1")
-    i, w = _shortest_normalised(q0, q1, rho)
+    i, w = shortest_normalised(q0, q1, rho)
     return DubinsPath(q0, q1, rho, WORDS[i], _scaled(w, rho))
 
 
 def dubins_length(q0: Sequence[float], q1: Sequence[float], rho: float) -> float:
     """Length (metres) of the shortest Dubins path, without building the path object."""
-    rho = _check_rho(rho)
-    _, w = _shortest_normalised(_as_pose(q0, "q0"), _as_pose(q1, "q1"), rho)
+    rho = check_rho(rho)
+    _, w = shortest_normalised(_as_pose(q0, "q0"), _as_pose(q1, "q1"), rho)
     return (w[0] + w[1] + w[2]) * rho

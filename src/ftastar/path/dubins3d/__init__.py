@@ -40,7 +40,7 @@ The package: :mod:`.model` (the path object and its vertical profile),
 :func:`dubins3d_shortest`), :mod:`.measure` (curvature and pitch of samples).
 """
 
-from .measure import max_curvature_3d, max_curvature_and_pitch
+from .measure import max_curvature_3d, max_curvature_and_pitch, menger_curvature
 from .model import MODELS, Dubins3DPath
 from .search import altitude_case, dubins3d_shortest
 
@@ -51,4 +51,5 @@ __all__ = [
     "dubins3d_shortest",
     "max_curvature_3d",
     "max_curvature_and_pitch",
+    "menger_curvature",
 ]

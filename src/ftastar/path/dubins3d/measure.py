@@ -8,7 +8,7 @@ import numpy as np
 # numerical checks
 
 
-def _menger(P: np.ndarray) -> np.ndarray:
+def menger_curvature(P: np.ndarray) -> np.ndarray:
     """Curvature of the circle through each three consecutive points, 1/m."""
     a = P[1:-1] - P[:-2]
     b = P[2:] - P[1:-1]
@@ -49,7 +49,7 @@ def max_curvature_and_pitch(samples) -> tuple[float, float]:
     moving = np.linalg.norm(d, axis=1) > 0.0
     pmax = float(pitch[moving].max()) if moving.any() else 0.0
     xy = P[:, :2][np.r_[True, np.hypot(d[:, 0], d[:, 1]) > 0.0]]
-    kmax = float(_menger(xy).max()) if len(xy) >= 3 else 0.0
+    kmax = float(menger_curvature(xy).max()) if len(xy) >= 3 else 0.0
     return kmax, pmax
 
 
@@ -60,4 +60,4 @@ def max_curvature_3d(samples) -> float:
         return 0.0
     keep = np.r_[True, np.linalg.norm(np.diff(P, axis=0), axis=1) > 0.0]
     P = P[keep]
-    return float(_menger(P).max()) if len(P) >= 3 else 0.0
+    return float(menger_curvature(P).max()) if len(P) >= 3 else 0.0

@@ -19,22 +19,22 @@ MODELS = ("vana_owen", "airplane")
 # Horizontal radius is searched as R = rho * (1 + e) over log-spaced e.  Tiny e
 # (R -> rho) gives a huge vertical radius, useful for very gentle climbs; the
 # top end R = 1e4 rho makes Rv = rho to ~1e-8 relative.
-_E_MIN_LOG10, _E_MAX_LOG10, _E_PER_DECADE = -13.0, 4.0, 24
+E_MIN_LOG10, E_MAX_LOG10, E_PER_DECADE = -13.0, 4.0, 24
 # Pre-turn angles tried per radius and direction before root finding, and the
 # stride (in radius grid points) of the pre-turn scan.
-_PRE_TURN_SAMPLES = 48
-_PRE_TURN_STRIDE = 3
+PRE_TURN_SAMPLES = 48
+PRE_TURN_STRIDE = 3
 # Height differences below this (metres) are treated as level flight.
-_FLAT_DZ_M = 1e-12
+FLAT_DZ_M = 1e-12
 # Relative slack when accepting a vertical climb angle at the pitch limit.
-_PITCH_SLACK = 1e-12
+PITCH_SLACK = 1e-12
 
 
 # --------------------------------------------------------------------------
 # vertical (s, z) profile: up-arc, straight climb, down-arc, level at both ends
 
 
-def _vertical_profile(S: float, h: float, Rv: float, pm: float) -> tuple[float, float] | None:
+def vertical_profile(S: float, h: float, Rv: float, pm: float) -> tuple[float, float] | None:
     """Climb ``h >= 0`` over horizontal distance ``S`` with vertical radius ``Rv``.
 
     The only valid level-to-level profile is an up-arc of angle ``a``, a
@@ -53,7 +53,7 @@ def _vertical_profile(S: float, h: float, Rv: float, pm: float) -> tuple[float, 
         return None
     l = math.sqrt(l2)
     a = 2.0 * math.atan(h / (S + l))
-    if a > pm * (1.0 + _PITCH_SLACK):
+    if a > pm * (1.0 + PITCH_SLACK):
         return None
     return min(a, pm), l
 

@@ -11,24 +11,24 @@ from ..dubins import (
     TWO_PI,
     WORDS,
     DubinsPath,
-    _check_rho,
-    _normalised_frame,
-    _shortest_normalised,
-    _words_core,
-    _words_normalised,
+    check_rho,
+    normalised_frame,
+    shortest_normalised,
     word_domain_boundaries,
+    words_core,
+    words_normalised,
     words_normalised_array,
 )
-from .kernels import _nb_pre_hit, _nb_rv, _nb_search, _nb_shortest
+from .kernels import nb_pre_hit, nb_rv, nb_search, nb_shortest
 from .model import (
-    _E_MAX_LOG10,
-    _E_MIN_LOG10,
-    _E_PER_DECADE,
-    _FLAT_DZ_M,
-    _PRE_TURN_SAMPLES,
+    E_MAX_LOG10,
+    E_MIN_LOG10,
+    E_PER_DECADE,
+    FLAT_DZ_M,
     MODELS,
+    PRE_TURN_SAMPLES,
     Dubins3DPath,
-    _vertical_profile,
+    vertical_profile,
 )
 
 # --------------------------------------------------------------------------
@@ -59,9 +59,9 @@ def altitude_case(q0: Sequence[float], q1: Sequence[float], rho: float, pitch_ma
     ``|dz| <= L_h tan(pitch_max)``, high when
     ``|dz| > (L_h + 2 pi rho) tan(pitch_max)``, medium otherwise.
     """
-    rho, pm = _check_rho(rho), _check_pitch(pitch_max)
+    rho, pm = check_rho(rho), _check_pitch(pitch_max)
     q0, q1 = _as_pose4(q0, "q0"), _as_pose4(q1, "q1")
-    _, w = _shortest_normalised((q0[0], q0[1], q0[3]), (q1[0], q1[1], q1[3]), rho)
+    _, w = shortest_normalised((q0[0], q0[1], q0[3]), (q1[0], q1[1], q1[3]), rho)
     return _case(abs(q1[2] - q0[2]), rho * sum(w), rho, pm)
 
 
@@ -81,12 +81,12 @@ class _Problem:
         self.q0, self.q1, self.rho, self.pm = q0, q1, rho, pm
         self.th0 = q0[3]
         self.p1 = (q1[0] - q0[0], q1[1] - q0[1], q1[3])
-        self.alpha, self.beta, self.D = _normalised_frame((0.0, 0.0, q0[3]), self.p1, 1.0)
+        self.alpha, self.beta, self.D = normalised_frame((0.0, 0.0, q0[3]), self.p1, 1.0)
         self.h = abs(q1[2] - q0[2])
 
     def word_len(self, i: int, R: float) -> float:
         """Length (m) of word ``i`` at radius ``R``, nan if infeasible."""
-        w = _words_core(self.alpha, self.beta, self.D / R)[i]
+        w = words_core(self.alpha, self.beta, self.D / R)[i]
         return R * (w[0] + w[1] + w[2])
 
 
@@ -122,10 +122,10 @@ def _root_feasible(g, a: float, b: float, iters: int = 100) -> float:
     return b
 
 
-def _e_grid(e_max: float, extra: Sequence[float] = (), per_decade: int = _E_PER_DECADE) -> np.ndarray:
-    hi = min(_E_MAX_LOG10, math.log10(e_max))
-    n = max(8, int(math.ceil((hi - _E_MIN_LOG10) * per_decade)) + 1)
-    e = np.logspace(_E_MIN_LOG10, hi, n)
+def _e_grid(e_max: float, extra: Sequence[float] = (), per_decade: int = E_PER_DECADE) -> np.ndarray:
+    hi = min(E_MAX_LOG10, math.log10(e_max))
+    n = max(8, int(math.ceil((hi - E_MIN_LOG10) * per_decade)) + 1)
+    e = np.logspace(E_MIN_LOG10, hi, n)
     lo_e, hi_e = e[0], e[-1]
     extra = [x for x in extra if lo_e < x < hi_e]
     return np.unique(np.concatenate([e, extra])) if extra else e
@@ -141,14 +141,14 @@ def _solve_vana_owen(q0, q1, rho, pm, case, e_max) -> Dubins3DPath:
         if eb > 0.0:
             extra += [eb * (1.0 - 1e-9), eb * (1.0 + 1e-9)]
     u = np.log(_e_grid(e_max, extra))
-    fv, kind, uu, i, kk, sgn, ph, S = _nb_search(
-        u, P.alpha, P.beta, P.D, P.th0, P.p1[0], P.p1[1], P.p1[2], P.h, rho, pm, _PRE_TURN_SAMPLES
+    fv, kind, uu, i, kk, sgn, ph, S = nb_search(
+        u, P.alpha, P.beta, P.D, P.th0, P.p1[0], P.p1[1], P.p1[2], P.h, rho, pm, PRE_TURN_SAMPLES
     )
     if not math.isfinite(fv):  # pragma: no cover - LSL plus loops is always feasible
         raise RuntimeError(f"no feasible 3D Dubins path found between {q0} and {q1}")
     ee = math.exp(uu)
     RR = rho * (1.0 + ee)
-    rv = _nb_rv(rho, ee)
+    rv = nb_rv(rho, ee)
     if kind == 0:
         # loops turn the way the word starts (a straight start loops left)
         sg = -1.0 if WORDS[i][0] == "R" else 1.0
@@ -165,24 +165,24 @@ def _build_vana(P: _Problem, case: str, R: float, rv: float, sgn: float, phi: fl
     horizontal run ``S`` as evaluated by the search.
     """
     q0, q1 = P.q0, P.q1
-    # same arithmetic as the search (_nb_pre_S / word_len, frame at the start position)
+    # same arithmetic as the search (nb_pre_S / word_len, frame at the start position)
     th = P.th0 + sgn * phi
     w: tuple[float, float, float] | None
     if word is None:
         x = sgn * R * (math.sin(th) - math.sin(P.th0))
         y = -sgn * R * (math.cos(th) - math.cos(P.th0))
-        i, w = _shortest_normalised((x, y, th), P.p1, R)
+        i, w = shortest_normalised((x, y, th), P.p1, R)
     else:
         x = y = 0.0
         i = word
-        w = _words_normalised(P.alpha, P.beta, P.D / R)[i]
+        w = words_normalised(P.alpha, P.beta, P.D / R)[i]
     assert w is not None
     prefix = sgn * (phi + TWO_PI * kk)
     hor = DubinsPath(
         (q0[0] + x, q0[1] + y, P.th0 + prefix), (q1[0], q1[1], q1[3]), R, WORDS[i],
         (w[0] * R, w[1] * R, w[2] * R),
     )
-    prof = _vertical_profile(S, P.h, rv, P.pm)
+    prof = vertical_profile(S, P.h, rv, P.pm)
     assert prof is not None
     a, l = prof
     sign = 1.0 if q1[2] >= q0[2] else -1.0
@@ -203,7 +203,7 @@ def _build_flat_or_airplane(q0, q1, rho, pm, case, model, R, i, prefix) -> Dubin
     else:
         xs, ys = q0[0], q0[1]
     p_start, p_end = (xs, ys, th), (q1[0], q1[1], q1[3])
-    w = _words_normalised(*_normalised_frame(p_start, p_end, R))[i]
+    w = words_normalised(*normalised_frame(p_start, p_end, R))[i]
     assert w is not None
     hor = DubinsPath(p_start, p_end, R, WORDS[i], (w[0] * R, w[1] * R, w[2] * R))
     S = abs(prefix) * R + hor.length
@@ -227,7 +227,7 @@ def _build_airplane_pre(P: _Problem, case: str, R: float, sgn: float, phi: float
     th = P.th0 + sgn * phi
     x = sgn * R * (math.sin(th) - math.sin(P.th0))
     y = -sgn * R * (math.cos(th) - math.cos(P.th0))
-    i, w = _shortest_normalised((x, y, th), P.p1, R)
+    i, w = shortest_normalised((x, y, th), P.p1, R)
     prefix = sgn * (phi + TWO_PI * kk)
     hor = DubinsPath(
         (q0[0] + x, q0[1] + y, P.th0 + prefix), (q1[0], q1[1], q1[3]), R, WORDS[i],
@@ -255,12 +255,12 @@ def _solve_airplane(q0, q1, rho, pm, case, e_max, L_h, i_h) -> Dubins3DPath:
     P = _Problem(q0, q1, rho, pm)
     target = h / math.tan(pm)
     for RR in rho * (1.0 + np.concatenate([[0.0], _e_grid(e_max, per_decade=4)])):
-        L_R = RR * _nb_shortest(P.alpha, P.beta, P.D / RR)
+        L_R = RR * nb_shortest(P.alpha, P.beta, P.D / RR)
         if target <= L_R:
             break  # from here on plain words overshoot: use the radius search below
         kk = math.floor((target - L_R) / (TWO_PI * RR))
         for sgn in (1.0, -1.0):
-            ph, run = _nb_pre_hit(RR, sgn, (TWO_PI * kk) * RR, target, _PRE_TURN_SAMPLES, P.th0, *P.p1)
+            ph, run = nb_pre_hit(RR, sgn, (TWO_PI * kk) * RR, target, PRE_TURN_SAMPLES, P.th0, *P.p1)
             if ph >= 0.0 and run - target <= 1e-9 * target:
                 return _build_airplane_pre(P, case, RR, sgn, ph, kk, run)
 
@@ -340,20 +340,20 @@ def dubins3d_shortest(
         pose, an unknown model or ``max_horizontal_radius <= rho`` with a
         height change to make.
     """
-    rho, pm = _check_rho(rho), _check_pitch(pitch_max)
+    rho, pm = check_rho(rho), _check_pitch(pitch_max)
     q0, q1 = _as_pose4(q0, "q0"), _as_pose4(q1, "q1")
     if model not in MODELS:
         raise ValueError(f"model must be one of {MODELS}, got {model!r}")
     h = abs(q1[2] - q0[2])
-    i_h, w = _shortest_normalised((q0[0], q0[1], q0[3]), (q1[0], q1[1], q1[3]), rho)
+    i_h, w = shortest_normalised((q0[0], q0[1], q0[3]), (q1[0], q1[1], q1[3]), rho)
     L_h = rho * sum(w)
     case = _case(h, L_h, rho, pm)
 
-    if h <= _FLAT_DZ_M:
+    if h <= FLAT_DZ_M:
         # level flight: the 2D Dubins path at the full turning rate
         return _build_flat_or_airplane(q0, q1, rho, pm, case, model, rho, i_h, 0.0)
 
-    e_max = 10.0**_E_MAX_LOG10
+    e_max = 10.0**E_MAX_LOG10
     if max_horizontal_radius is not None:
         if not (max_horizontal_radius > rho):
             raise ValueError(
