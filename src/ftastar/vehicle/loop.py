@@ -8,6 +8,7 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
+from ..path.polyline import segment_headings
 from .guidance import (
     G_BETA_COMP,
     G_LOOKAHEAD,
@@ -63,16 +64,7 @@ def prepare_path(path_xyz) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarr
     seg_len = np.linalg.norm(d, axis=1)
     s_cum = np.concatenate([[0.0], np.cumsum(seg_len)])
     dh = np.hypot(d[:, 0], d[:, 1])
-    chi = np.arctan2(d[:, 1], d[:, 0])
-    flat = dh > 1e-6
-    if not flat.any():
-        chi[:] = 0.0
-    else:
-        idx = np.where(flat, np.arange(len(chi)), len(chi))
-        nxt = np.minimum.accumulate(idx[::-1])[::-1]  # next non-vertical segment
-        last_valid = np.flatnonzero(flat)[-1]
-        nxt = np.where(nxt >= len(chi), last_valid, nxt)
-        chi = chi[nxt]
+    chi = segment_headings(path, 1e-6, fill="next")  # vertical segments: the next non-vertical one's
     gamma = np.arctan2(d[:, 2], dh)
     return path, s_cum, np.ascontiguousarray(chi), np.ascontiguousarray(gamma)
 
