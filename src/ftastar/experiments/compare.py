@@ -110,7 +110,6 @@ def run_compare(scenarios, planners, seeds: int = 5, progress=True, params: dict
 
 def release_search_memory(setup) -> None:
     """Drop a finished scenario's search buffers and fields (about 1 GB for 400^3); plots need neither."""
-    setup.world._space = None
     setup.world.caches.clear()
 
 
