@@ -113,14 +113,15 @@ def _interrupt_after_first_line(args: list[str], delay_s: float, sig=signal.SIGI
 
 @pytest.mark.slow
 @pytest.mark.skipif(not (VOX / "DA1.3dmap").exists(), reason="MovingAI benchmark not available")
-def test_ctrl_c_during_voxelbench_search_exits_130():
-    """SIGINT while the compiled A* runs (DA1 searches take ~50 ms each): one line, exit 130, no crash."""
+@pytest.mark.parametrize("sig,code_expected", [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_signal_during_voxelbench_search_exits_cleanly(sig, code_expected):
+    """SIGINT/SIGTERM while the compiled A* runs (DA1 searches take ~50 ms each): one line, 130/143, no crash."""
     code, err = _interrupt_after_first_line(
         ["voxelbench", str(VOX / "DA1.3dmap"), str(VOX / "DA1.3dmap.3dscen"), "--stride", "50", "--limit", "200"],
-        delay_s=0.7)
+        delay_s=0.7, sig=sig)
     for bad in ("Traceback", "SystemError", "Segmentation fault", "Fatal Python error"):
         assert bad not in err, err[-3000:]
-    assert code == 130, f"exit {code}; stderr:\n{err[-3000:]}"
+    assert code == code_expected, f"exit {code}; stderr:\n{err[-3000:]}"
     lines = [ln for ln in err.splitlines() if ln.strip()]
     assert len(lines) == 1, err
 
