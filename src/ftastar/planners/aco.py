@@ -163,10 +163,14 @@ def _rand(state, a):
 
 
 @njit(cache=True)
-def _walk_ants(blocked, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal,
+def _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal,
                ph_keys, ph_vals, tau_abs, alpha, beta, heur, q0, backtrack, max_steps, lunit,
                rstate, paths, plen, status, tk, ts, gen0):
     """Walk every ant of one iteration.  Returns the last tabu generation used."""
+    blocked = occ.blocked  # world.validity.Occupancy: the move rule reads its 27-neighbourhoods
+    _, ny, nz = occ.shape
+    py = ny + 2
+    pz = nz + 2
     n_ants = paths.shape[0]
     n_moves = offsets.shape[0]
     cm = np.empty(n_moves, np.int64)
@@ -365,7 +369,7 @@ class _ColonyPlanner(BudgetedPlanner):
         w = problem.world
         g = w.grid
         _, py, pz = g.padded_shape
-        flat = w.blocked.reshape(-1)
+        occ = w.occupancy
         offsets, deltas, _lengths, boxmask, nbr27 = move_tables(g.padded_shape, g.resolution, 26)
         res = g.resolution.astype(np.float64)
         sv = g.world_to_voxel(problem.start_m[None])[0]
@@ -402,7 +406,7 @@ class _ColonyPlanner(BudgetedPlanner):
         q0 = self.q0 if self.enhanced else 0.0
 
         # compile (or load) every kernel outside the time budget: zero-ant calls
-        _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal, ph_keys, ph_vals, tau_abs,
+        _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal, ph_keys, ph_vals, tau_abs,
                    self.alpha, self.beta, HEURISTICS[self.heuristic], q0, self.enhanced and self.backtrack,
                    max_steps, lunit, np.zeros(0, np.uint64), paths[:0], plen[:0], status[:0], tk, ts, gen)
         _path_lengths(paths[:0], plen[:0], py, pz, res)
@@ -412,7 +416,7 @@ class _ColonyPlanner(BudgetedPlanner):
         _deposit_successful(ph_keys, ph_vals, paths[:0], plen[:0], status[:0], np.zeros(0), self.q)
         _ht_rehash(np.full(16, -1, np.int64), np.zeros(16), 16)
         two = np.vstack([problem.start_m, problem.start_m])
-        prune_indices(w.occupancy, _NO_FIELD, False, two, 0.0)
+        prune_indices(occ, _NO_FIELD, False, two, 0.0)
 
         seed = resolve_seed(problem, self.seed)
         rng = np.random.default_rng(seed)
@@ -432,7 +436,7 @@ class _ColonyPlanner(BudgetedPlanner):
             if budget_spent(it, t_search, self.max_iterations, self.max_time_s):
                 break
             rstate = rng.integers(0, 2**63, size=self.n_ants, dtype=np.int64).astype(np.uint64)
-            gen = _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal,
+            gen = _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal,
                              ph_keys, ph_vals, tau_abs, self.alpha, self.beta, HEURISTICS[self.heuristic], q0,
                              self.enhanced and self.backtrack, max_steps, lunit, rstate, paths, plen, status, tk, ts, gen)
             L = _path_lengths(paths, plen, py, pz, res)
