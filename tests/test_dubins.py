@@ -36,12 +36,12 @@ from ftastar.path.dubins import (
 )
 from ftastar.path.dubins3d import (
     Dubins3DPath,
-    _menger,  # numerical curvature of sampled points
     altitude_case,
     dubins3d_shortest,
     max_curvature_3d,
     max_curvature_and_pitch,
 )
+from ftastar.path.dubins3d.measure import menger_curvature
 
 TWO_PI = 2.0 * math.pi
 
@@ -169,7 +169,7 @@ def test_2d_samples_spacing_endpoints_and_curvature():
         assert _angle_err(S[-1, 2], q1[2]) <= 1e-9
         assert np.hypot(*np.diff(S[:, :2], axis=0).T).max() <= step * (1 + 1e-12)
         # numerical curvature of the sampled positions never exceeds 1/rho
-        assert _menger(S[:, :2]).max() <= (1.0 / rho) * (1.0 + 1e-6)
+        assert menger_curvature(S[:, :2]).max() <= (1.0 / rho) * (1.0 + 1e-6)
         # heading is continuous and agrees with the direction of travel
         assert np.abs(np.diff(S[:, 2])).max() <= step / rho * (1 + 1e-9) + 1e-12
         kap = path.curvature_profile(step)
@@ -328,13 +328,13 @@ def test_3d_vana_owen_against_ompl(ob):
 
 
 def test_compiled_search_matches_python_formulas():
-    """Tripwire for a stale numba cache (numba keys it on dubins3d.py only).
+    """Tripwire for a stale numba cache (numba keys it on dubins3d/kernels.py only).
 
-    If this fails after editing ``dubins._words_core``, delete
-    ``src/ftastar/path/__pycache__/dubins3d.*`` (or touch dubins3d.py).
+    If this fails after editing ``dubins.words_core``, delete
+    ``src/ftastar/path/dubins3d/__pycache__/kernels.*`` (or touch kernels.py).
     """
-    from ftastar.path import dubins3d as d3
-    from ftastar.path.dubins import _words_core
+    from ftastar.path.dubins import words_core
+    from ftastar.path.dubins3d import kernels as d3
 
     rng = np.random.default_rng(17)
     for _ in range(300):
@@ -342,10 +342,10 @@ def test_compiled_search_matches_python_formulas():
         D, rho = rng.uniform(0, 20), rng.uniform(0.2, 5)
         e = 10 ** rng.uniform(-6, 3)
         R = rho * (1 + e)
-        ref = [R * sum(w) for w in _words_core(a, b, D / R)]
-        got = [d3._nb_branch_S(math.log(e), i, 0.0, a, b, D, rho) for i in range(6)]
+        ref = [R * sum(w) for w in words_core(a, b, D / R)]
+        got = [d3.nb_branch_S(math.log(e), i, 0.0, a, b, D, rho) for i in range(6)]
         np.testing.assert_allclose(got, ref, rtol=1e-12, atol=1e-12 * R)
-        assert d3._nb_shortest(a, b, D / R) * R == pytest.approx(np.nanmin(ref), rel=1e-12, abs=1e-12 * R)
+        assert d3.nb_shortest(a, b, D / R) * R == pytest.approx(np.nanmin(ref), rel=1e-12, abs=1e-12 * R)
 
 
 def test_speed_is_reasonable():
@@ -448,3 +448,72 @@ def test_numerical_checks_on_known_curves():
     assert pitch == pytest.approx(g, rel=1e-5)
     assert max_curvature_3d(P) == pytest.approx(math.cos(g) ** 2 / r, rel=1e-5)
     assert max_curvature_and_pitch(P[:1]) == (0.0, 0.0)
+
+
+# ------------------------------------------------------------------ shared helpers (one of each)
+def test_segment_headings_fill_rules_on_vertical_segments():
+    from ftastar.path.polyline import segment_headings
+
+    # east, up, up, north, up, north-west ... then a vertical tail
+    P = np.array([[0, 0, 0], [1, 0, 0], [1, 0, 1], [1, 0, 2], [1, 1, 2], [1, 1, 3], [0, 2, 3], [0, 2, 5.0]])
+    e, n, nw = 0.0, math.pi / 2, 3 * math.pi / 4
+    assert segment_headings(P, fill="previous") == pytest.approx([e, e, e, n, n, nw, nw])
+    assert segment_headings(P, fill="next") == pytest.approx([e, n, n, n, nw, nw, nw])
+    assert segment_headings(P, fill="nearest") == pytest.approx([e, e, n, n, n, nw, nw])
+    # leading vertical segments take the first heading; an all-vertical line heads 0
+    assert segment_headings(P[1:], fill="previous")[:2] == pytest.approx([n, n])
+    assert np.all(segment_headings([[0, 0, 0], [0, 0, 1], [0, 0, 3]]) == 0.0)
+    with pytest.raises(ValueError):
+        segment_headings(P, fill="last")
+
+
+def test_headings_and_pitch_vertical_segment_keeps_the_previous_heading():
+    """Before: a vertical segment got heading atan2(0, 0) = 0, a spurious 90-degree jump here."""
+    from ftastar.path.polyline import headings_and_pitch
+
+    P = np.array([[0, 0, 0], [0, 1, 0], [0, 1, 1], [0, 2, 1.0]])
+    psi, theta = headings_and_pitch(P)
+    assert psi == pytest.approx([math.pi / 2] * 4)
+    assert theta == pytest.approx([0, math.pi / 2, 0, 0])
+
+
+def test_one_angle_wrap_in_python_and_numba():
+    from numba import njit
+
+    from ftastar.vehicle.guidance import wrap_to_pi
+
+    assert wrap_to_pi is wrap_angle
+    a = np.linspace(-20, 20, 2001)
+    ref = (a + math.pi) % (2 * math.pi) - math.pi
+    assert np.array_equal(wrap_angle(a), ref)
+    assert wrap_angle(math.pi) == -math.pi and wrap_angle(-math.pi) == -math.pi
+
+    @njit
+    def inside(x):
+        return wrap_angle(x)
+
+    assert np.array_equal(np.array([inside(float(x)) for x in a]), ref)
+
+
+def test_smoothing_start_equal_to_goal_is_a_zero_length_path():
+    """Improved FT-A* with start == goal used to raise IndexError in smoothing."""
+    from ftastar.path.smooth import dubins_smooth
+
+    p = np.array([5.0, 5.0, 5.0])
+    sm = dubins_smooth(None, np.array([p, p]), np.array([p]), [0, 0], 10.0, 0.3)
+    assert sm.ok and sm.samples.shape == (1, 5)
+    assert np.array_equal(sm.samples[0, :3], p) and len(sm.waypoints) == 1
+
+
+def test_plan_start_equal_to_goal_with_improved_ft_astar(tmp_path):
+    from contract import run_cli
+
+    y = tmp_path / "same.yaml"
+    y.write_text("name: same\nworld: {size: [30, 30, 20], resolution: 1.0, obstacles: []}\n"
+                 "start: [5, 5, 5]\ngoal: [5, 5, 5]\n")
+    proc = run_cli(["plan", str(y), "--planner", "improved-ft-astar", "--json"])
+    assert proc.returncode == 0, proc.stderr.decode()[-2000:]
+    import json
+
+    out = json.loads(proc.stdout)
+    assert out["status"] == "found" and out["length_m"] == 0.0

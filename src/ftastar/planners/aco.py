@@ -69,12 +69,14 @@ from dataclasses import replace
 import numpy as np
 from numba import njit
 
+from ..path.prune import prune_indices
 from ..search.kernel import move_tables
-from ..search.kernel import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .common import MAX_TIME, SEED, BudgetedPlanner, budget_spent, max_iterations, resolve_seed
 from .params import Param, ParamSet
 from .registry import register
+
+_NO_FIELD = np.zeros(1, dtype=np.float32)
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1
@@ -161,10 +163,14 @@ def _rand(state, a):
 
 
 @njit(cache=True)
-def _walk_ants(blocked, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal,
+def _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal,
                ph_keys, ph_vals, tau_abs, alpha, beta, heur, q0, backtrack, max_steps, lunit,
                rstate, paths, plen, status, tk, ts, gen0):
     """Walk every ant of one iteration.  Returns the last tabu generation used."""
+    blocked = occ.blocked  # world.validity.Occupancy: the move rule reads its 27-neighbourhoods
+    _, ny, nz = occ.shape
+    py = ny + 2
+    pz = nz + 2
     n_ants = paths.shape[0]
     n_moves = offsets.shape[0]
     cm = np.empty(n_moves, np.int64)
@@ -326,26 +332,6 @@ def _deposit_successful(ph_keys, ph_vals, paths, plen, status, L, q):
                 ph_vals[s] += d
 
 
-@njit(cache=True)
-def _los_prune(P, blocked, nx, ny, nz, origin, res):
-    """Indices of a pruned polyline: from each kept vertex, the farthest later vertex in line of sight."""
-    n = P.shape[0]
-    keep = np.empty(n, np.int64)
-    keep[0] = 0
-    k = 1
-    a = 0
-    while a < n - 1:
-        j = n - 1
-        while j > a + 1:
-            if _segment_free(blocked, nx, ny, nz, origin, res, P[a], P[j]):
-                break
-            j -= 1
-        keep[k] = j
-        k += 1
-        a = j
-    return keep[:k].copy()
-
-
 # ------------------------------------------------------------------ python driver
 def _pow2_at_least(n: int) -> int:
     return 1 << max(4, int(math.ceil(math.log2(max(n, 2)))))
@@ -382,9 +368,8 @@ class _ColonyPlanner(BudgetedPlanner):
     def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
         w = problem.world
         g = w.grid
-        nx, ny, nz = g.shape
         _, py, pz = g.padded_shape
-        flat = w.blocked.reshape(-1)
+        occ = w.occupancy
         offsets, deltas, _lengths, boxmask, nbr27 = move_tables(g.padded_shape, g.resolution, 26)
         res = g.resolution.astype(np.float64)
         sv = g.world_to_voxel(problem.start_m[None])[0]
@@ -421,7 +406,7 @@ class _ColonyPlanner(BudgetedPlanner):
         q0 = self.q0 if self.enhanced else 0.0
 
         # compile (or load) every kernel outside the time budget: zero-ant calls
-        _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal, ph_keys, ph_vals, tau_abs,
+        _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal, ph_keys, ph_vals, tau_abs,
                    self.alpha, self.beta, HEURISTICS[self.heuristic], q0, self.enhanced and self.backtrack,
                    max_steps, lunit, np.zeros(0, np.uint64), paths[:0], plen[:0], status[:0], tk, ts, gen)
         _path_lengths(paths[:0], plen[:0], py, pz, res)
@@ -431,7 +416,7 @@ class _ColonyPlanner(BudgetedPlanner):
         _deposit_successful(ph_keys, ph_vals, paths[:0], plen[:0], status[:0], np.zeros(0), self.q)
         _ht_rehash(np.full(16, -1, np.int64), np.zeros(16), 16)
         two = np.vstack([problem.start_m, problem.start_m])
-        _los_prune(two, flat, nx, ny, nz, g.origin, g.resolution)
+        prune_indices(occ, _NO_FIELD, False, two, 0.0)
 
         seed = resolve_seed(problem, self.seed)
         rng = np.random.default_rng(seed)
@@ -451,7 +436,7 @@ class _ColonyPlanner(BudgetedPlanner):
             if budget_spent(it, t_search, self.max_iterations, self.max_time_s):
                 break
             rstate = rng.integers(0, 2**63, size=self.n_ants, dtype=np.int64).astype(np.uint64)
-            gen = _walk_ants(flat, py, pz, offsets, deltas, boxmask, nbr27, res, start, goal,
+            gen = _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal,
                              ph_keys, ph_vals, tau_abs, self.alpha, self.beta, HEURISTICS[self.heuristic], q0,
                              self.enhanced and self.backtrack, max_steps, lunit, rstate, paths, plen, status, tk, ts, gen)
             L = _path_lengths(paths, plen, py, pz, res)
@@ -472,7 +457,7 @@ class _ColonyPlanner(BudgetedPlanner):
                 if L[ib] < best_len:
                     best_len = float(L[ib])
                     best_path = paths[ib, : plen[ib]].copy()
-                cand_wp = self._waypoints(problem, paths[ib, : plen[ib]], flat, nx, ny, nz)
+                cand_wp = self._waypoints(problem, paths[ib, : plen[ib]])
                 cand_len = float(np.linalg.norm(np.diff(cand_wp, axis=0), axis=1).sum())
                 if cand_len < best_answer_len - 1e-9:
                     best_answer_len = cand_len
@@ -531,7 +516,7 @@ class _ColonyPlanner(BudgetedPlanner):
         return PlanResult(self.name, "found", best_wp, expanded_nodes=count, search_time_s=search_time,
                           total_time_s=time.perf_counter() - t0, stats=stats)
 
-    def _waypoints(self, problem, flat_path, blocked, nx, ny, nz):
+    def _waypoints(self, problem, flat_path):
         g = problem.world.grid
         pts = g.voxel_to_world(g.padded_flat_to_voxel(flat_path))
         pts[0] = problem.start_m
@@ -539,7 +524,8 @@ class _ColonyPlanner(BudgetedPlanner):
         if len(pts) == 1:
             pts = np.vstack([problem.start_m, problem.goal_m])
         if self.enhanced and self.prune:
-            keep = _los_prune(np.ascontiguousarray(pts), blocked, nx, ny, nz, g.origin, g.resolution)
+            # line-of-sight pruning: the one of path.prune, without the field rule
+            keep = prune_indices(problem.world.occupancy, _NO_FIELD, False, np.ascontiguousarray(pts), 0.0)
             pts = pts[keep]
         return pts
 

@@ -4,9 +4,9 @@
 plans in ``RealVectorStateSpace(3)`` bounded by the world box, with
 
 * a state validity checker that looks the state's voxel up in the *inflated*
-  occupancy (the compiled ``points_free`` rule: outside the grid = invalid), and
+  occupancy (the compiled ``world.validity.point_free`` rule: outside the grid = invalid), and
 * a :class:`ompl.base.MotionValidator` subclass whose ``checkMotion`` runs our
-  exact supercover traversal (``search.kernel.segment_free``),
+  exact supercover traversal (``world.validity.segment_free``),
 
 so OMPL planners and our RRT/RRT* see exactly the same obstacles.  The
 objective is path length (``PathLengthOptimizationObjective``).
@@ -42,8 +42,9 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
-from ..search.kernel import _voxel_blocked
-from ..search.kernel import segment_free as _segment_free
+from ..world.validity import Occupancy
+from ..world.validity import point_free as _point_free
+from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
 from .params import Param, ParamSet
@@ -72,16 +73,16 @@ def available_planners() -> list[str]:
     return sorted(out)
 
 
+# OMPL calls these from Python once per check: they take the occupancy's fields (``*world.occupancy``),
+# which numba types in C, and rebuild the Occupancy inside (a NamedTuple argument costs ~3 us per call).
 @njit(cache=True)
-def _point_free(blocked, nx, ny, nz, origin, res, x, y, z):
-    i = int(np.floor((x - origin[0]) / res[0]))
-    j = int(np.floor((y - origin[1]) / res[1]))
-    k = int(np.floor((z - origin[2]) / res[2]))
-    return not _voxel_blocked(blocked, nx, ny, nz, i, j, k)
+def _state_free(blocked, shape, origin, res, x, y, z):
+    return _point_free(Occupancy(blocked, shape, origin, res), x, y, z)
 
 
 @njit(cache=True)
-def _motion_free(blocked, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz):
+def _motion_free(blocked, shape, origin, res, ax, ay, az, bx, by, bz):
+    occ = Occupancy(blocked, shape, origin, res)
     p = np.empty(3)
     q = np.empty(3)
     p[0] = ax
@@ -90,7 +91,7 @@ def _motion_free(blocked, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz):
     q[0] = bx
     q[1] = by
     q[2] = bz
-    return _segment_free(blocked, nx, ny, nz, origin, res, p, q)
+    return _segment_free(occ, p, q)
 
 
 _SEED_STATE = {"seeded": False}
@@ -190,10 +191,7 @@ class OMPLPlanner(BudgetedPlanner):
     def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
         w = problem.world
         g = w.grid
-        nx, ny, nz = g.shape
-        flat = w.blocked.reshape(-1)
-        origin = np.ascontiguousarray(g.origin, dtype=np.float64)
-        res = np.ascontiguousarray(g.resolution, dtype=np.float64)
+        occ = w.occupancy
         seed = problem.seed if self.seed is None else self.seed
         ou.setLogLevel(ou.LOG_WARN)
         seed_applied = _seed_once(seed)
@@ -209,10 +207,10 @@ class OMPLPlanner(BudgetedPlanner):
         si = ob.SpaceInformation(space)
 
         def state_ok(s):
-            return _point_free(flat, nx, ny, nz, origin, res, s[0], s[1], s[2])
+            return _state_free(*occ, s[0], s[1], s[2])
 
         def motion_ok(ax, ay, az, bx, by, bz):
-            return _motion_free(flat, nx, ny, nz, origin, res, ax, ay, az, bx, by, bz)
+            return _motion_free(*occ, ax, ay, az, bx, by, bz)
 
         # compile (or load) the checkers before OMPL's clock starts
         motion_ok(*problem.start_m, *problem.start_m)
