@@ -143,14 +143,14 @@ def test_the_safety_field_is_cached_by_the_world_and_released(small_setup):
     assert w.caches.safety_field is None
 
 
-def test_start_equal_to_goal_is_a_zero_length_plan(small_setup):
-    from ftastar.pipeline import Setup
-
+@pytest.mark.parametrize("planner", ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "rrt", "rrt-star",
+                                     "aco", "eaco", "ompl:RRTstar"])
+def test_start_equal_to_goal_is_a_zero_length_plan(small_setup, planner):
     p = small_setup.problem
     prob = PlanningProblem(p.world, p.start_m, p.start_m.copy(), p.limits)
-    res = make_planner("improved-ft-astar").plan(prob)
-    assert res.found and res.length_m == 0.0
-    assert isinstance(small_setup, Setup)
+    res = make_planner(planner).plan(prob)
+    assert res.found and res.length_m == 0.0, res.message
+    assert np.allclose(res.samples, p.start_m)
 
 
 @pytest.mark.slow

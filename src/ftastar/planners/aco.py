@@ -469,11 +469,11 @@ class _ColonyPlanner(BudgetedPlanner):
             if self.enhanced:
                 if best_path is not None:
                     tau_max = self.q / (self.rho * best_len)
-                    tau_min = self._tau_min(tau_max, len(best_path) - 1)
+                    tau_min = self._tau_min(tau_max, int(len(best_path)) - 1)
                 _evaporate(ph_keys, ph_vals, 1.0 - self.rho, tau_min, tau_max)
                 tau_abs = min(max(tau_abs * (1.0 - self.rho), tau_min), tau_max)
                 use_gb = best_path is not None and (ib < 0 or (it + 1) % self.global_best_period == 0)
-                if use_gb:
+                if use_gb and best_path is not None:
                     _deposit(ph_keys, ph_vals, best_path, len(best_path), self.q / best_len, tau_max)
                 elif ib >= 0:
                     _deposit(ph_keys, ph_vals, paths[ib], int(plen[ib]), self.q / float(L[ib]), tau_max)

@@ -1,7 +1,8 @@
 """The planner interface: every planner takes a :class:`PlanningProblem` and returns a :class:`PlanResult`.
 
 As in OMPL, a planner sees the world only through its validity checking
-(``world.space``: free voxels, legal moves, free segments) and the problem's
+(``world.occupancy`` with :mod:`ftastar.world.validity`: free points, free segments;
+:func:`ftastar.search.space_for`: legal grid moves) and the problem's
 start, goal and vehicle limits; planners are interchangeable by name through
 :func:`ftastar.planners.registry.make_planner`.
 """

@@ -52,6 +52,16 @@ def endpoints_problem(problem: PlanningProblem, name: str, t0: float) -> PlanRes
                       message=f"the {which} {tuple(np.round(p, 3))} is outside the world or in a blocked (inflated) voxel")
 
 
+def zero_length_result(problem: PlanningProblem, name: str) -> PlanResult | None:
+    """A found, zero-length plan when start and goal are the same point (else None).
+
+    Nothing to search: the vehicle is already there.  A normal result, not an error.
+    """
+    if float(np.linalg.norm(problem.goal_m - problem.start_m)) > 0.0:
+        return None
+    return PlanResult(name, "found", problem.start_m[None].copy(), message="start and goal are the same point")
+
+
 class BudgetedPlanner(Configurable):
     """A stochastic planner with an iteration and/or time budget and a seed.
 
@@ -69,11 +79,11 @@ class BudgetedPlanner(Configurable):
         bad = endpoints_problem(problem, self.name, t0)
         if bad is not None:
             return bad
-        return self.solve(problem, t0)
+        return zero_length_result(problem, self.name) or self.solve(problem, t0)
 
     def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:  # pragma: no cover - abstract
         raise NotImplementedError
 
 
 __all__ = ["MAX_TIME", "SEED", "BudgetedPlanner", "budget_spent", "endpoints_problem", "free_fraction",
-           "max_iterations", "resolve_seed"]
+           "max_iterations", "resolve_seed", "zero_length_result"]

@@ -5,12 +5,11 @@ from __future__ import annotations
 import math
 import time
 
-import numpy as np
-
 from ..errors import InputError
 from ..path.prune import prune_waypoints
 from ..path.smooth import dubins_smooth
 from .base import PlanningProblem, PlanResult
+from .common import zero_length_result
 from .ft_astar import (
     AMPLITUDE,
     FIELD,
@@ -76,11 +75,9 @@ class ImprovedFTAStarPlanner(Configurable):
         self.search_mode = self.search
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
-        if float(np.linalg.norm(problem.goal_m - problem.start_m)) == 0.0:
-            # nothing to search or smooth: the vehicle is already there
-            return PlanResult(self.name, "found", np.vstack([problem.start_m, problem.goal_m]),
-                              stats={"search_used": "none", "smoothed": False},
-                              message="start and goal are the same point")
+        same = zero_length_result(problem, self.name)
+        if same is not None:
+            return same
         res = self._plan_with(self.searcher, problem, self.search_mode)
         if res.status == "failed" and self.fallback and self.search_mode == "paper":
             first = res

@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import math
 import time
+from typing import Any
 
 import numpy as np
 from numba import njit
@@ -362,7 +363,8 @@ def _warmup():
     _WARM["done"] = True
 
 
-def _grow(a, n):
+def _grow(a: np.ndarray, n: int) -> Any:
+    """``a`` copied into a new array of ``n`` rows (the rest uninitialised)."""
     b = np.empty((n, *a.shape[1:]), dtype=a.dtype)
     b[: len(a)] = a
     return b
@@ -444,7 +446,7 @@ class _TreePlanner(BudgetedPlanner):
                 cap = max(2 * cap, n + k + 1)
                 nodes, parent, cost, child, sib, nxt, cand, cand_d, hist_it, hist_c = (
                     _grow(a, cap) for a in (nodes, parent, cost, child, sib, nxt, cand, cand_d, hist_it, hist_c))
-                s_idx, s_d, s_c, s_ok, stack = (np.empty(cap, a.dtype) for a in (s_idx, s_d, s_c, s_ok, stack))
+                s_idx, s_d, s_c, s_ok, stack = (_grow(a[:0], cap) for a in (s_idx, s_d, s_c, s_ok, stack))
             if n > _BUCKET_FILL * len(head) and h / 2 >= h_min:
                 h /= 2
                 dims = np.maximum(np.ceil(box_size / h).astype(np.int64), 1)
