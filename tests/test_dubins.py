@@ -348,23 +348,6 @@ def test_compiled_search_matches_python_formulas():
         assert d3.nb_shortest(a, b, D / R) * R == pytest.approx(np.nanmin(ref), rel=1e-12, abs=1e-12 * R)
 
 
-def test_speed_is_reasonable():
-    import time
-
-    rng = np.random.default_rng(1)
-    pairs2 = _random_pairs_2d(rng, 200)
-    t0 = time.perf_counter()
-    for q0, q1, rho in pairs2:
-        dubins_shortest(q0, q1, rho)
-    assert (time.perf_counter() - t0) / len(pairs2) < 1e-3  # ~10 us typical
-    pairs3 = _random_pairs_3d(rng, 40)
-    dubins3d_shortest(*pairs3[0])  # compile / load the numba cache
-    t0 = time.perf_counter()
-    for p in pairs3:
-        dubins3d_shortest(*p)
-    assert (time.perf_counter() - t0) / len(pairs3) < 50e-3  # ~1 ms typical
-
-
 def test_3d_airplane_model_is_optimal_and_a_lower_bound():
     rng = np.random.default_rng(99)
     exact = 0

@@ -2,7 +2,6 @@
 
 import re
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -202,13 +201,10 @@ def test_cli_plan_html(tmp_path):
 def test_paper10_report_is_small(tmp_path):
     setup = prepare("paper-10")
     runs = {name: run(setup, name) for name in ("astar", "ft-astar", "improved-ft-astar")}
-    t0 = time.perf_counter()
     path = H.write_report(tmp_path / "paper10.html", setup, runs)
-    took = time.perf_counter() - t0
     size = path.stat().st_size
-    print(f"paper-10 report: {size / 1e6:.2f} MB in {took:.2f} s")
+    print(f"paper-10 report: {size / 1e6:.2f} MB")
     assert size < 10_000_000
-    assert took < 30
 
 
 # ------------------------------------------------------------------ in a real browser

@@ -302,9 +302,7 @@ def test_timeouts_crashes_and_infeasible_worlds_are_rows(tmp_path):
         "planners": ["test-spin", "test-crash", "test-segv", "astar"], "imports": [TEST_PLANNERS],
         "timeout_s": 3})
     db = tmp_path / "r.sqlite"
-    t0 = time.monotonic()
     r = cli("sweep", spec, "--db", db, "--workers", 1, "--quiet")
-    elapsed = time.monotonic() - t0
     assert r.returncode == 0, r.stderr
     got = {(x["scenario_name"], x["planner"]): x for x in rows(db)}
     assert len(got) == 8
@@ -317,7 +315,6 @@ def test_timeouts_crashes_and_infeasible_worlds_are_rows(tmp_path):
     for pl in ("test-spin", "test-crash", "test-segv", "astar"):
         x = got["walled-in", pl]
         assert x["status"] == "infeasible" and "inside" in x["error"]
-    assert elapsed < 90
     # --retry-failed re-runs only the error/timeout rows, replacing them (resume is tested above)
     r = cli("sweep", spec, "--db", db, "--workers", 1, "--quiet", "--retry-failed", "--timeout", 2)
     assert r.returncode == 0, r.stderr

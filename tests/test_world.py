@@ -1,7 +1,5 @@
 """World building, scenario validation and bad input."""
 
-import os
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -211,28 +209,27 @@ def test_unknown_obstacle_type_names_the_field():
     assert e.value.field == "world.obstacles" and "sphere" in e.value.problem
 
 
-# ------------------------------------------------------------------ generator output unchanged by the refactor
-REFERENCE_SRC = Path(os.environ.get("FTASTAR_REFERENCE_SRC", "/work/main/src"))
-GEN_CASES = [(0, {"check": "endpoints"}), (1, {"density": 0.05, "check": "endpoints"}),
-             (7, {"obstacles": 20, "clutter": 0.5, "check": "endpoints"}),
-             (3, {"size": [80, 60, 40], "shapes": {"cylinder": 2, "box": 1}, "check": "endpoints"})]
+# ------------------------------------------------------------------ generated worlds are a contract
+#: SHA-256 of the generated scenario YAML (GENERATOR_VERSION 1). Sweeps key their rows on generated
+#: worlds, so the same seed must keep giving the same world; a deliberate change bumps
+#: GENERATOR_VERSION and these hashes together. (Measured equal on the code before the obstacles
+#: took over the generator's per-kind switches, commit aeff740.)
+GEN_CASES = [
+    (0, {"check": "endpoints"}, "6f580bcf01a7e65217d27733ccb42441012f0ea374dd49719dd0a61fb212b1ab"),
+    (1, {"density": 0.05, "check": "endpoints"}, "d56c8013cbf9fc3789cc3b13918e040276a417ef2183f725a0fe1ea6242cef31"),
+    (7, {"obstacles": 20, "clutter": 0.5, "check": "endpoints"},
+     "572df9befbb61867c1b88a39fada6a1b21826f4766cae82af6aebfd7b574230a"),
+    (3, {"size": [80, 60, 40], "shapes": {"cylinder": 2, "box": 1}, "check": "endpoints"},
+     "62227f4a383904a6d26a3ff881cc31d4e3a92600c994e1aa6bb76975f77399df"),
+]
 
 
-@pytest.mark.skipif(not (REFERENCE_SRC / "ftastar" / "experiments" / "generator.py").is_file(),
-                    reason="no reference checkout (set FTASTAR_REFERENCE_SRC to another tree's src/)")
-@pytest.mark.parametrize("seed,params", GEN_CASES)
-def test_generated_yaml_is_byte_identical_to_the_reference_tree(seed, params):
-    """The obstacles' own methods replaced the generator's per-kind switches: same YAML, byte for byte."""
-    import json
-    import subprocess
-    import sys
+@pytest.mark.parametrize(("seed", "params", "sha256"), GEN_CASES)
+def test_generated_worlds_are_reproducible_across_versions(seed, params, sha256):
+    import hashlib
 
-    from ftastar.experiments.generator import generate_scenario, scenario_yaml
+    from ftastar.experiments.generator import GENERATOR_VERSION, generate_scenario, scenario_yaml
 
-    code = ("import json, sys; from ftastar.experiments.generator import generate_scenario, scenario_yaml; "
-            "sys.stdout.write(scenario_yaml(generate_scenario(json.loads(sys.argv[1]), int(sys.argv[2]))))")
-    env = {**os.environ, "PYTHONPATH": str(REFERENCE_SRC)}
-    ref = subprocess.run([sys.executable, "-c", code, json.dumps(params), str(seed)], capture_output=True,
-                         env=env, timeout=300, check=True).stdout.decode()
-    assert ref
-    assert scenario_yaml(generate_scenario(params, seed)) == ref
+    assert GENERATOR_VERSION == 1, "a new generator version needs new reference hashes"
+    text = scenario_yaml(generate_scenario(params, seed))
+    assert hashlib.sha256(text.encode()).hexdigest() == sha256
