@@ -24,9 +24,9 @@ demo: $(STAMP)
 test: $(STAMP) browser lint docs
 	$(BIN)/python -m pytest -q
 
-# the inner loop: no lint, no slow tests
+# the inner loop: no lint, no slow tests, both cores
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow" -x
+	$(BIN)/python -m pytest -q -m "not slow" -x -n 2
 
 # Debian's chromium for the HTML-report browser tests (they skip, saying why, where it cannot be had)
 browser:

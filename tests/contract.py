@@ -15,13 +15,43 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def run_cli(args: list[str], timeout: float = 120.0, cwd: str | os.PathLike | None = None,
-            stdin: bytes | None = None, env: dict | None = None) -> subprocess.CompletedProcess:
-    """Run ``python -m ftastar.cli.main ARGS`` in a fresh process (bytes output)."""
+            stdin: bytes | None = None, env: dict | None = None, isolated: bool = False) -> subprocess.CompletedProcess:
+    """Run the ``ftastar`` command line on ARGS (bytes output, as ``subprocess.run`` returns it).
+
+    By default in this process (``ftastar.cli.main.main(args)`` with stdout/stderr captured: the
+    same code path without an interpreter start per case); ``isolated=True``, a ``stdin`` or an
+    ``env`` run ``python -m ftastar.cli.main`` in a fresh process (``timeout`` applies there), as do
+    all cases when ``FTASTAR_CONTRACT_SUBPROCESS=1``.  An exception escaping ``main`` propagates to
+    the test: the contract forbids it either way.
+    """
+    if not (isolated or stdin is not None or env or os.environ.get("FTASTAR_CONTRACT_SUBPROCESS") == "1"):
+        return _run_in_process([str(a) for a in args], cwd)
     e = dict(os.environ)
     e["PYTHONPATH"] = str(ROOT / "src") + os.pathsep + e.get("PYTHONPATH", "")
     e.update(env or {})
     return subprocess.run([sys.executable, "-m", "ftastar.cli.main", *args], capture_output=True, timeout=timeout,
                           cwd=cwd, input=stdin, env=e)
+
+
+def _run_in_process(args: list[str], cwd: str | os.PathLike | None) -> subprocess.CompletedProcess:
+    import contextlib
+    import io
+
+    from ftastar.cli.main import main
+
+    out, err = io.StringIO(), io.StringIO()
+    old = os.getcwd()
+    try:
+        if cwd is not None:
+            os.chdir(cwd)
+        with contextlib.redirect_stdout(out), contextlib.redirect_stderr(err):
+            try:
+                code = main(args)
+            except SystemExit as ex:  # argparse's --help / --version
+                code = ex.code if isinstance(ex.code, int) else (0 if ex.code is None else 2)
+    finally:
+        os.chdir(old)
+    return subprocess.CompletedProcess(["ftastar", *args], int(code), out.getvalue().encode(), err.getvalue().encode())
 
 
 def assert_contract(proc: subprocess.CompletedProcess, code: int = 2, names: str | None = None,

@@ -277,6 +277,7 @@ def test_ompl_bridge_unreachable():
     assert res.status != "found" and len(res.waypoints) == 0
 
 
+@pytest.mark.slow
 def test_rrt_star_matches_ompl_rrtstar(small):
     """Same collision model, same time budget: our RRT* median within 10 % of OMPL's."""
     _ompl()

@@ -159,6 +159,7 @@ def test_summary_world_time_is_the_whole_world_build(capsys):
     assert "world 7.25 s" in capsys.readouterr().out
 
 
+@pytest.mark.slow
 def test_plan_html_says_what_it_wrote_and_quiet_says_nothing(tmp_path):
     html = tmp_path / "r.html"
     r = ftastar("plan", str(small(tmp_path)), "--html", str(html))

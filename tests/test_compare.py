@@ -1,6 +1,7 @@
 """``ftastar compare``: every path collision-free (checked independently), reproducible tables."""
 
 import numpy as np
+import pytest
 import yaml
 
 from ftastar.experiments.compare import run_compare, write_figures, write_tables
@@ -22,6 +23,7 @@ PARAMS = {"rrt-star": {"max_iterations": 3000}, "rrt": {"max_iterations": 3000},
 PLANNERS = ["astar", "ft-astar-risk", "rrt", "rrt-star", "aco", "eaco"]
 
 
+@pytest.mark.slow
 def test_compare_paths_are_collision_free_and_tables_reproducible(tmp_path):
     scen = [scenario(tmp_path, "c3", 3), scenario(tmp_path, "c5", 5)]
     cells = run_compare(scen, PLANNERS, seeds=2, progress=False, params=PARAMS)

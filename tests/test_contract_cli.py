@@ -181,3 +181,15 @@ def test_signal_stops_a_long_command_cleanly(tmp_path, sig, code):
     assert msg == "ftastar: interrupted"
     assert len(stderr.decode().strip().splitlines()) == 1
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv,names", [
+    (["plan", "paper-6", "--planner", "astar", "--param", "heuristic_weight=[1,2"], "--param heuristic_weight"),
+    (["plan", "paper-6", "--planner", "rrt", "--seed", "-1"], "--seed"),
+    (["plan", "no-such-scenario.yaml"], "scenario"),
+])
+def test_contract_holds_in_a_fresh_process(argv, names):
+    """The campaign runs in-process for speed; a few cases through a real interpreter start keep that honest."""
+    from contract import assert_contract, run_cli
+
+    assert_contract(run_cli(argv, isolated=True), 2, names=names)

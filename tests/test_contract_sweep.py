@@ -147,6 +147,7 @@ time.sleep(120)
 """
 
 
+@pytest.mark.slow
 def test_sweep_refuses_a_db_another_writer_holds(tmp_path):
     spec = _spec(tmp_path)
     db = _valid_store(tmp_path / "db.sqlite", 3)

@@ -120,6 +120,7 @@ def paper6():
     return prepare("paper-6")
 
 
+@pytest.mark.slow
 def test_paper6_ft_astar_is_safer_and_improved_is_smooth_and_feasible(paper6):
     from ftastar.pipeline import run
 

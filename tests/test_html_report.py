@@ -176,6 +176,7 @@ def test_write_report_rejects_bad_calls(small, tmp_path):
         H.write_report(tmp_path / "x.html", [(setup,)])
 
 
+@pytest.mark.slow
 def test_cli_plan_html(tmp_path):
     import subprocess
 

@@ -120,6 +120,7 @@ def test_generator_is_reproducible_feasible_and_flags_infeasible():
     assert d.meta["obstacle_volume_fraction"] >= 0.2 and d.setup is None
 
 
+@pytest.mark.slow
 def test_generate_cli_writes_a_file_plan_accepts(tmp_path):
     out = tmp_path / "g.yaml"
     r = cli("generate", "--obstacles", 6, "--size", 80, 80, 40, "--seed", 3, "--out", out)
