@@ -40,7 +40,7 @@ class _Loader(yaml.SafeLoader):
 
     source_name = "<yaml>"
 
-    def construct_mapping(self, node, deep=False):
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict[Any, Any]:
         if isinstance(node, yaml.MappingNode):
             seen: set = set()
             for key_node, _ in node.value:
@@ -55,7 +55,7 @@ class _Loader(yaml.SafeLoader):
                 seen.add(key)
         return super().construct_mapping(node, deep=deep)
 
-    def compose_document(self):
+    def compose_document(self) -> yaml.Node | None:
         node = super().compose_document()
         if node is not None:
             _check_size(node, self.source_name)
