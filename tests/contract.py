@@ -90,3 +90,16 @@ def assert_contract(proc: subprocess.CompletedProcess, code: int = 2, names: str
         left = [p for p in Path(out_dir).rglob("*") if ".part" in p.name]
         assert not left, f"half-written files left: {left}"
     return msg
+
+
+def default_signals() -> None:
+    """``preexec_fn`` for a child that must feel Ctrl-C: SIGINT and SIGTERM back to their defaults.
+
+    A job started in the background by a non-interactive shell (as CI may start the suite) inherits
+    SIGINT ignored, and a Python child then never sees it — correct for the program, fatal for a test
+    that sends it.
+    """
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)

@@ -14,7 +14,7 @@ from pathlib import Path
 import pytest
 import yaml
 
-from contract import ROOT, assert_contract, run_cli
+from contract import ROOT, assert_contract, default_signals, run_cli
 
 
 def small_scenario(d: Path) -> str:
@@ -167,7 +167,8 @@ def test_signal_stops_a_long_command_cleanly(tmp_path, sig, code):
     env = dict(os.environ, PYTHONPATH=str(ROOT / "src") + os.pathsep + os.environ.get("PYTHONPATH", ""))
     proc = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", "generate", "--obstacles", "100000",
                              "--check", "endpoints", "--size", "4000", "4000", "200", "--resolution", "20",
-                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env)
+                             "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env,
+                            preexec_fn=default_signals)
     try:
         _wait_until_running(proc, "pydantic_core")
         proc.send_signal(sig)

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from contract import ROOT, assert_contract, run_cli
+from contract import ROOT, assert_contract, default_signals, run_cli
 
 VOX = ROOT.parent / "shared" / "benchmarks" / "voxel3d"
 
@@ -96,7 +96,7 @@ def _env() -> dict:
 def _interrupt_after_first_line(args: list[str], delay_s: float, sig=signal.SIGINT) -> tuple[int, str]:
     """Start ``python -m ftastar.cli.main ARGS``, send ``sig`` ``delay_s`` after its first stdout line."""
     p = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", *args], stdout=subprocess.PIPE,
-                         stderr=subprocess.PIPE, env=_env())
+                         stderr=subprocess.PIPE, env=_env(), preexec_fn=default_signals)
     try:
         assert p.stdout is not None
         first = p.stdout.readline()

@@ -20,6 +20,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from contract import default_signals
+
 HERE = Path(__file__).resolve().parent
 BIN = Path(sys.executable).parent
 TEST_PLANNERS = str(HERE / "sweep_test_planners.py")
@@ -32,7 +34,8 @@ def cli(*args, timeout=300):
 
 def spawn(*args, **kw):
     return subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", *map(str, args)],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True, **kw)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+                            preexec_fn=default_signals, **kw)
 
 
 def kill_group(p):
@@ -432,7 +435,7 @@ def test_interrupted_sweep_stops_cleanly_and_resumes(tmp_path, how):
     db = tmp_path / "r.sqlite"
     p = subprocess.Popen([sys.executable, "-m", "ftastar.cli.main", "sweep", str(spec), "--db", str(db),
                           "--workers", "2", "--quiet"], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         start_new_session=True)
+                         start_new_session=True, preexec_fn=default_signals)
     try:
         if how == "ctrl-c-at-start-up":
             first = p.stderr.readline()  # the plan line, printed just before the cluster starts
