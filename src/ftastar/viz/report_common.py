@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import html
 import math
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
@@ -118,3 +119,17 @@ def paths_of(setup, runs: dict) -> dict:
     """The :class:`PathData` of every run that found a path of at least two samples."""
     return {name: PathData(setup, result) for name, (result, _) in runs.items()
             if result.found and len(result.samples) > 1}
+
+
+def flown_series(runs: dict, flown: dict | None) -> Iterator[tuple[str, str, np.ndarray, np.ndarray, Any]]:
+    """Each flown trajectory with what every plot of it needs.
+
+    Yields ``(name, colour, positions (N, 3) m, decimation index, track)``; tracks without
+    samples are skipped; the colour matches the planner's planned path.
+    """
+    for i, (name, tr) in enumerate((flown or {}).items()):
+        if tr is None or len(getattr(tr, "t", [])) == 0:
+            continue
+        colour = colour_of(name, list(runs).index(name) if name in runs else i)
+        P = np.asarray(tr.eta)[:, :3]
+        yield name, colour, P, decimate(len(P), MAX_PATH_POINTS), tr

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from ..formatting import fmt_table
-from .report_common import MAX_PATH_POINTS, colour_of, decimate, esc, finite_or_nan, paths_of, pesc
+from .report_common import colour_of, esc, finite_or_nan, flown_series, paths_of, pesc
 
 
 # ============================================================================ 2D panels
@@ -33,12 +33,7 @@ def profile_figure(setup, runs: dict, flown: dict | None = None, height: int = 6
                 line=dict(color=colour, width=2), name=nm, legendgroup=f"path-{i}", showlegend=row == 1,
                 hovertemplate=f"{nm}<br>s %{{x:.1f}} m<br>%{{y:.2f}}{unit}<extra></extra>",
                 meta={"role": "profile", "planner": str(name), "row": row}), row=row, col=1)
-    for i, (name, tr) in enumerate((flown or {}).items()):
-        if tr is None or len(getattr(tr, "t", [])) == 0:
-            continue
-        colour = colour_of(name, list(runs).index(name) if name in runs else i)
-        P = np.asarray(tr.eta)[:, :3]
-        k = decimate(len(P), MAX_PATH_POINTS)
+    for name, colour, P, k, tr in flown_series(runs, flown):
         s = np.asarray(tr.progress_m)[k]
         clear = finite_or_nan(setup.world.clearance(P[k]))
         nm = pesc(f"{name} flown")

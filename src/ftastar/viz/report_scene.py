@@ -18,6 +18,7 @@ from .report_common import (
     colour_of,
     decimate,
     finite_or_nan,
+    flown_series,
     paths_of,
     pesc,
 )
@@ -165,12 +166,7 @@ def _scene_traces(setup, runs, flown, paths, field) -> list:
                 hovertemplate=f"{nm} waypoint<br>x %{{x:.1f}} m, y %{{y:.1f}} m, z %{{z:.1f}} m<extra></extra>",
                 meta={"role": "waypoints", "planner": str(name)}))
             first_wp = False
-    for i, (name, tr) in enumerate((flown or {}).items()):
-        if tr is None or len(getattr(tr, "t", [])) == 0:
-            continue
-        colour = colour_of(name, list(runs).index(name) if name in runs else i)
-        P = np.asarray(tr.eta)[:, :3]
-        k = decimate(len(P), MAX_PATH_POINTS)
+    for name, colour, P, k, tr in flown_series(runs, flown):
         custom = np.column_stack([np.asarray(tr.t)[k], np.degrees(np.mod(np.asarray(tr.eta)[k, 3], 2 * np.pi)),
                                   finite_or_nan(tr.cross_track_error_m)[k]]).astype(np.float32)
         nm = pesc(f"{name} flown")
