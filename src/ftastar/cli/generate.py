@@ -1,8 +1,9 @@
-"""``ftastar generate``: write a seeded random scenario of controllable difficulty."""
+"""``ftastar generate``: write a seeded random scenario of controllable difficulty, or a synthetic seabed."""
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from typing import Any
 
@@ -35,10 +36,53 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--check", choices=["astar", "endpoints", "none"], help="feasibility check (default astar)")
     s.add_argument("--name", help="scenario name (default gen-<params hash>-s<seed>)")
     s.add_argument("--params", metavar="FILE", help="YAML file of generator parameters (flags override it)")
-    s.add_argument("--out", metavar="FILE", help="scenario YAML to write (default: stdout)")
+    s.add_argument("--out", metavar="FILE",
+                   help="scenario YAML to write (default: stdout); with --terrain the .nc file to write (required)")
+    add_terrain_options(s, positive, nonneg)
     add_quiet(s)
     s.set_defaults(func=run)
     return s
+
+
+#: options of the obstacle generator, refused with --terrain (dest, option)
+_OBSTACLE_OPTIONS = (("obstacles", "--obstacles"), ("size", "--size"), ("resolution", "--resolution"),
+                     ("size_range", "--size-range"), ("shapes", "--shapes"), ("density", "--density"),
+                     ("clutter", "--clutter"), ("clutter_radius", "--clutter-radius"), ("max_tries", "--max-tries"),
+                     ("check", "--check"), ("params", "--params"))
+#: options that only mean something with --terrain (dest, option)
+_TERRAIN_OPTIONS = (("cells", "--cells"), ("cell_size", "--cell-size"), ("depth", "--depth"), ("relief", "--relief"),
+                    ("hurst", "--hurst"), ("ridges", "--ridges"), ("pinnacles", "--pinnacles"),
+                    ("pinnacle_height", "--pinnacle-height"), ("scenario", "--scenario"),
+                    ("min_altitude", "--min-altitude"), ("dz", "--dz"))
+
+
+def add_terrain_options(s: argparse.ArgumentParser, positive, nonneg) -> None:
+    """The ``--terrain`` option group: a seeded synthetic seabed written as CF netCDF."""
+    from ..experiments.seabed import SeabedParams
+
+    d = SeabedParams()
+    t = s.add_argument_group("synthetic seabed (--terrain)")
+    t.add_argument("--terrain", action="store_true",
+                   help="write a seeded synthetic seabed (fractal relief, ridges, pinnacles) as CF-1.8 netCDF "
+                        "to --out instead of an obstacle scenario")
+    t.add_argument("--cells", type=int_value(minimum=16), nargs=2, metavar=("NX", "NY"),
+                   help=f"samples along x (east) and y (north) (default {d.nx} {d.ny})")
+    t.add_argument("--cell-size", type=positive, metavar="M", help=f"sample spacing, m (default {d.cell_size_m:g})")
+    t.add_argument("--depth", type=positive, metavar="M", help=f"mean seabed depth, m (default {d.depth_m:g})")
+    t.add_argument("--relief", type=nonneg, metavar="M",
+                   help=f"standard deviation of the fractal relief, m (default {d.relief_m:g})")
+    t.add_argument("--hurst", type=float_value(minimum=0.0, maximum=1.0), metavar="H",
+                   help=f"Hurst exponent in (0, 1): 0.3 rough .. 0.9 smooth (default {d.hurst:g})")
+    t.add_argument("--ridges", type=int_value(minimum=0), metavar="N", help=f"number of linear ridges (default {d.ridges})")
+    t.add_argument("--pinnacles", type=int_value(minimum=0), metavar="N",
+                   help=f"number of steep Gaussian pinnacles (default {d.pinnacles})")
+    t.add_argument("--pinnacle-height", type=positive, metavar="M",
+                   help="typical pinnacle height above the surrounding seabed, m (default 4 x relief, at least 5)")
+    t.add_argument("--scenario", metavar="FILE",
+                   help="also write a scenario YAML planning corner to corner over the seabed")
+    t.add_argument("--min-altitude", type=nonneg, metavar="M",
+                   help="the scenario's world.terrain.min_altitude_m (default 5)")
+    t.add_argument("--dz", type=positive, metavar="M", help="the scenario's vertical voxel size, m (default 1)")
 
 
 def parse_shapes(text: str | None) -> dict[str, float] | None:
@@ -63,6 +107,11 @@ def run(args: argparse.Namespace) -> int:
     from ..experiments.generator import generate, params_from_dict, scenario_yaml
     from ..yaml_io import load_yaml_file
 
+    if args.terrain:
+        return run_terrain(args)
+    given = [opt for dest, opt in _TERRAIN_OPTIONS if getattr(args, dest) is not None]
+    if given:
+        raise InputError(given[0], "only applies with --terrain")
     check_file_option(args.out, "--out")
     d: dict[str, Any] = {}
     if args.params:
@@ -93,3 +142,53 @@ def run(args: argparse.Namespace) -> int:
         if chatty(args):
             print(note, file=sys.stderr)
     return EXIT_NO_PATH if m["feasible"] is False else EXIT_OK
+
+
+def run_terrain(args: argparse.Namespace) -> int:
+    """``generate --terrain``: write the seabed netCDF (and optionally a scenario YAML); exit 0."""
+    from ..experiments.seabed import SeabedParams, generate_seabed, seabed_scenario, write_seabed
+
+    given = [opt for dest, opt in _OBSTACLE_OPTIONS if getattr(args, dest) is not None]
+    if given:
+        raise InputError(given[0], "does not apply with --terrain (see the 'synthetic seabed' options)")
+    if not args.out:
+        raise InputError("--out", "--terrain needs the netCDF file to write (e.g. --out seabed.nc)")
+    check_file_option(args.out, "--out", (".nc",))
+    if args.scenario:
+        check_file_option(args.scenario, "--scenario", (".yaml", ".yml"))
+    if args.hurst is not None and not 0.0 < args.hurst < 1.0:
+        raise InputError("--hurst", f"must be in (0, 1) (exclusive), got {args.hurst:g}")
+    d = SeabedParams()
+    nx, ny = args.cells if args.cells else (d.nx, d.ny)
+    over = {"cell_size_m": args.cell_size, "depth_m": args.depth, "relief_m": args.relief, "hurst": args.hurst,
+            "ridges": args.ridges, "pinnacles": args.pinnacles, "pinnacle_height_m": args.pinnacle_height}
+    params = SeabedParams(nx=nx, ny=ny, seed=args.seed, **{k: v for k, v in over.items() if v is not None})
+    params.validate()
+    cmd = "ftastar generate --terrain " + " ".join(
+        f"{opt} {' '.join(str(v) for v in val) if isinstance(val, (list, tuple)) else val}"
+        for dest, opt in (("cells", "--cells"), ("cell_size", "--cell-size"), ("depth", "--depth"),
+                          ("relief", "--relief"), ("hurst", "--hurst"), ("ridges", "--ridges"),
+                          ("pinnacles", "--pinnacles"), ("pinnacle_height", "--pinnacle-height"))
+        if (val := getattr(args, dest)) is not None) + f" --seed {args.seed}"
+    seabed = generate_seabed(params)
+    out = write_seabed(seabed, args.out, "--out", history=cmd)
+    e = seabed.elevation_m
+    note = (f"{nx} x {ny} cells at {params.cell_size_m:g} m, seed {params.seed}: elevation {float(e.min()):.1f}.."
+            f"{float(e.max()):.1f} m (mean {float(e.mean(dtype=float)):.1f}), {params.ridges} ridges, "
+            f"{params.pinnacles} pinnacles")
+    if chatty(args):
+        print(f"wrote {out}: {note}")
+    if args.scenario:
+        import yaml
+
+        scen_dir = os.path.dirname(os.path.abspath(args.scenario))
+        source = os.path.relpath(os.path.abspath(args.out), scen_dir)
+        alt = 5.0 if args.min_altitude is None else args.min_altitude
+        dz = 1.0 if args.dz is None else args.dz
+        sc = seabed_scenario(seabed, source, min_altitude_m=alt, dz_m=dz, name=args.name)
+        text = (f"# Generated by {cmd}\n# terrain.source is relative to this file\n"
+                + yaml.safe_dump(sc, sort_keys=False, default_flow_style=None))
+        sp = write_text(args.scenario, text, "--scenario")
+        if chatty(args):
+            print(f"wrote {sp}: {sc['name']}, start {sc['start']} -> goal {sc['goal']}")
+    return EXIT_OK
