@@ -17,7 +17,7 @@ only over the handful of ridges and pinnacles):
 The sum is shifted so that the mean elevation is exactly ``-depth_m``.
 Elevation is metres, **positive up** (the seabed is negative), the convention of
 :mod:`ftastar.world.terrain`; the file's ``elevation`` variable has
-``standard_name: height_above_mean_sea_level`` (as GEBCO's grids), ``positive: up``.
+``standard_name: height_above_mean_sea_level``, ``positive: up``.
 The file's coordinates ``x``/``y`` are projected metres (node-registered, the
 first sample at 0 m), so the normal terrain loader reads it as plain metric
 data whose local frame equals the file's (offset 0).
