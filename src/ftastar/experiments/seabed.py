@@ -4,7 +4,7 @@ The surface is the sum of three parts, all vectorised over the grid (loops run
 only over the handful of ridges and pinnacles):
 
 * **fractal relief** -- a fractional-Brownian surface by spectral synthesis:
-  complex white noise in the 2-D Fourier domain, amplitude ``|k|**-(H + 1)``
+  real white noise taken to the 2-D Fourier domain (numpy rfft2), amplitude ``|k|**-(H + 1)``
   (power spectrum ``|k|**-(2H + 2)``, Hurst exponent ``H`` in (0, 1): small ``H``
   is rough, large ``H`` smooth), the mean removed and the standard deviation
   scaled to ``relief_m`` exactly;
