@@ -1,0 +1,332 @@
+"""Scaling of the dense world: process wall time and peak RSS of ``ftastar plan`` against volume and path length.
+
+Run: ``.venv/bin/python benchmarks/bench_scale.py [--quick] [--plot docs/img/scaling-dense.png]``
+
+The baseline for issue #13 (the block-sparse store must beat it).  Seeded worlds
+are drawn with :func:`ftastar.experiments.generator.generate` (``check="none"``)
+at a fixed obstacle density (obstacles per 10^6 m^3), 1 m voxels, a fixed height
+and a square footprint that grows so the volume steps by about x3 from 10^7
+voxels upward.  For each world, ``ftastar plan WORLD --planner P --json`` runs in
+a child process per planner (A* and improved FT-A*); the table gives the child's
+wall time and peak RSS (``os.wait4`` resource usage of that one child), the
+expanded nodes and the path length from its JSON.
+
+A world the program itself refuses (its estimate, :func:`ftastar.world.grid.estimate_memory_bytes`,
+over 80 % of the available memory: exit 2 before allocating) is recorded as
+``refused (estimate X)``; a world under that limit but with an estimate over
+``--max-gb`` is not run (``skipped``), to leave room for the rest of the machine; a run that would pass the time
+budget (projected from the last run of the same planner, linear in the volume)
+is skipped and says so.  A second series keeps one world and moves the goal
+along x so the start-goal distance grows.
+
+A warm-up plan on a tiny world runs first (not recorded) so numba's on-disk
+cache is filled and no row pays the compilation.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import re
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+
+from ftastar.experiments.generator import generate, scenario_yaml
+from ftastar.world.grid import VoxelGrid, available_memory_bytes, estimate_memory_bytes
+
+PLANNERS = ("astar", "improved-ft-astar")
+HEIGHT_M = 100.0
+DENSITY_PER_1E6 = 0.2  # obstacles per 10^6 m^3 (the #13 2000 x 2000 x 150 m world has 120 in 6e8 m^3)
+SIZE_RANGE_M = (20.0, 60.0)
+VOLUMES = (1e7, 3e7, 1e8, 3e8, 1e9, 3e9, 1e10)
+QUICK_VOLUMES = (1e7, 3e7, 1e8)
+PATH_WORLD = 1e8  # voxels of the path-length world
+PATH_DISTANCES_M = (100.0, 200.0, 400.0, 800.0)
+QUICK_PATH_DISTANCES_M = (100.0, 200.0)
+QUICK_PATH_WORLD = 1e7
+
+
+@dataclass
+class Row:
+    """One child run: what was planned and what it cost."""
+
+    series: str
+    label: str
+    voxels: float
+    planner: str
+    status: str = "ok"
+    wall_s: float | None = None
+    rss_gb: float | None = None
+    expanded: int | None = None
+    length_m: float | None = None
+    straight_m: float | None = None
+    note: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+def world_size(voxels: float) -> tuple[float, float, float]:
+    """Square footprint at ``HEIGHT_M`` holding about ``voxels`` 1 m voxels, metres."""
+    side = round((voxels / HEIGHT_M) ** 0.5)
+    return (float(side), float(side), HEIGHT_M)
+
+
+def make_world(voxels: float, seed: int, out: Path) -> tuple[Path, dict]:
+    """Write a seeded generated scenario of about ``voxels`` voxels; returns its path and its YAML dict."""
+    size = world_size(voxels)
+    n = max(1, round(DENSITY_PER_1E6 * size[0] * size[1] * size[2] / 1e6))
+    params = {"obstacles": n, "size": list(size), "resolution": 1.0, "size_range": list(SIZE_RANGE_M),
+              "check": "none", "name": f"scale-{int(size[0])}x{int(size[1])}x{int(size[2])}"}
+    sc = generate(params, seed).scenario
+    text = scenario_yaml(sc)
+    out.write_text(text, encoding="utf-8")
+    return out, yaml.safe_load(text)
+
+
+def estimate_gb(size: tuple[float, float, float]) -> float:
+    """The program's own memory estimate (world + safety field) for a 1 m grid of ``size``, GB (1e9 bytes)."""
+    grid = VoxelGrid.from_size(size, (1.0, 1.0, 1.0), field="size")
+    return estimate_memory_bytes(grid, True) / 1e9
+
+
+def run_child(world: Path, planner: str, timeout_s: float) -> tuple[int | None, float, float, str, str]:
+    """``ftastar plan WORLD --planner P --json`` in a child; (exit code, wall s, peak RSS GB, stdout, stderr)."""
+    cmd = [sys.executable, "-m", "ftastar.cli.main", "plan", str(world), "--planner", planner, "--json", "--quiet"]
+    with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
+        t0 = time.perf_counter()
+        proc = subprocess.Popen(cmd, stdout=out, stderr=err)
+        deadline = t0 + timeout_s
+        status = None
+        rusage = None
+        while True:
+            pid, status, rusage = os.wait4(proc.pid, os.WNOHANG)
+            if pid:
+                break
+            if time.perf_counter() > deadline:
+                proc.kill()
+                _, status, rusage = os.wait4(proc.pid, 0)
+                status = None
+                break
+            time.sleep(0.05)
+        wall = time.perf_counter() - t0
+        proc.returncode = -1  # reaped by wait4; keep Popen from waiting again
+        out.seek(0)
+        err.seek(0)
+        code = None if status is None else os.waitstatus_to_exitcode(status)
+        rss_gb = rusage.ru_maxrss * 1024 / 1e9  # ru_maxrss is KiB on Linux
+        return code, wall, rss_gb, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace")
+
+
+def _straight(d: dict) -> float:
+    s, g = d["start"], d["goal"]
+    return sum((a - b) ** 2 for a, b in zip(s, g)) ** 0.5
+
+
+def measure(row: Row, world: Path, timeout_s: float) -> Row:
+    """Run one child and fill ``row`` from its exit code, resources and JSON."""
+    code, wall, rss, out, err = run_child(world, row.planner, timeout_s)
+    row.wall_s, row.rss_gb = wall, rss
+    if code is None:
+        row.status, row.note = "timeout", f"killed after {timeout_s:.0f} s"
+    elif code == 2:
+        m = re.search(r"needs about ([0-9.]+ ?[KMGT]i?B)", err)
+        row.status = f"refused (estimate {m.group(1)})" if m else "refused"
+        row.note = err.strip().splitlines()[-1][:160] if err.strip() else ""
+    elif code != 0 and code != 3:
+        row.status, row.note = f"exit {code}", (err.strip().splitlines() or [""])[-1][:160]
+    else:
+        d = json.loads(out)
+        row.status = "ok" if d.get("found") else f"no path ({d.get('status')})"
+        row.expanded = d.get("expanded_nodes")
+        row.length_m = d.get("length_m")
+        row.extra = {"search_s": d.get("search_time_s"), "total_s": d.get("total_time_s"),
+                     "world_s": (d.get("world_timings_s") or {}).get("world_total_s")}
+    return row
+
+
+class Budget:
+    """Time budget: skip a run whose projection (last wall of the planner x volume ratio) passes it."""
+
+    def __init__(self, seconds: float) -> None:
+        self.end = time.perf_counter() + seconds
+        self.last: dict[str, tuple[float, float]] = {}
+
+    def projection(self, planner: str, voxels: float) -> float | None:
+        if planner not in self.last:
+            return None
+        wall, vox = self.last[planner]
+        return wall * max(1.0, voxels / vox)
+
+    def left(self) -> float:
+        return self.end - time.perf_counter()
+
+
+def volume_series(volumes, args, tmp: Path, budget: Budget) -> list[Row]:
+    rows: list[Row] = []
+    for v in volumes:
+        size = world_size(v)
+        vox = size[0] * size[1] * size[2]
+        label = f"{int(size[0])}x{int(size[1])}x{int(size[2])}"
+        est = estimate_gb(size)
+        path = None
+        for planner in PLANNERS:
+            row = Row("volume", label, vox, planner)
+            proj = budget.projection(planner, vox)
+            refuses = est * 1e9 > 0.8 * available_memory_bytes()  # the program's own limit: it exits 2 at once
+            if est > args.max_gb and not refuses:
+                row.status, row.note = "skipped", f"estimate {est:.1f} GB > --max-gb {args.max_gb:g}"
+            elif proj is not None and proj > budget.left():
+                row.status, row.note = "skipped", f"projected {proj:.0f} s > budget left {max(0, budget.left()):.0f} s"
+            else:
+                if path is None:
+                    path, d = make_world(v, args.seed, tmp / f"vol-{label}.yaml")
+                    n_obs = len(d["world"]["obstacles"])
+                row.straight_m = _straight(d)
+                row.note = f"{n_obs} obstacles, estimate {est:.1f} GB"
+                measure(row, path, args.timeout)
+                if row.wall_s is not None and row.status == "ok":
+                    budget.last[planner] = (row.wall_s, vox)
+            rows.append(row)
+            print(f"  {row.series} {label} {planner}: {row.status} {row.wall_s or 0:.1f} s "
+                  f"{row.rss_gb or 0:.2f} GB", file=sys.stderr, flush=True)
+    return rows
+
+
+def path_series(world_voxels: float, distances, args, tmp: Path, budget: Budget) -> list[Row]:
+    rows: list[Row] = []
+    size = world_size(world_voxels)
+    _, d = make_world(world_voxels, args.seed + 1, tmp / "path-base.yaml")
+    label0 = f"{int(size[0])}x{int(size[1])}x{int(size[2])}"
+    start = d["start"]
+    for dist in distances:
+        goal = [min(start[0] + dist, size[0] - 20.0), start[1], start[2]]
+        d2 = dict(d, goal=goal, name=f"{d['name']}-d{int(dist)}")
+        p = tmp / f"path-{int(dist)}.yaml"
+        p.write_text(yaml.safe_dump(d2, sort_keys=False), encoding="utf-8")
+        for planner in PLANNERS:
+            row = Row("path", label0, size[0] * size[1] * size[2], planner, straight_m=_straight(d2))
+            if budget.left() < 0:
+                row.status, row.note = "skipped", "time budget spent"
+            else:
+                measure(row, p, args.timeout)
+            rows.append(row)
+            print(f"  path {dist:.0f} m {planner}: {row.status} {row.wall_s or 0:.1f} s", file=sys.stderr, flush=True)
+    return rows
+
+
+def _f(x, fmt: str) -> str:
+    return "—" if x is None else format(x, fmt)
+
+
+def table(rows: list[Row], by_path: bool) -> str:
+    head = ("| start–goal (m) | planner | status | wall (s) | peak RSS (GB) | expanded | path (m) | note |"
+            if by_path else
+            "| world (m, 1 m voxels) | voxels | planner | status | wall (s) | peak RSS (GB) | expanded | path (m) | note |")
+    lines = [head, "|" + "---|" * (head.count("|") - 1)]
+    for r in rows:
+        cells = [_f(r.wall_s, ".1f") if r.status == "ok" else "—", _f(r.rss_gb, ".2f") if r.status == "ok" else "—",
+                 _f(r.expanded, ",d"), _f(r.length_m, ".0f"), r.note]
+        first = [_f(r.straight_m, ".0f")] if by_path else [r.label, f"{r.voxels:.1e}"]
+        lines.append("| " + " | ".join([*first, r.planner, r.status, *cells]) + " |")
+    return "\n".join(lines)
+
+
+def plot(vol: list[Row], path: list[Row], out: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(15, 4.6))
+    marks = {"astar": ("o-", "A*"), "improved-ft-astar": ("s-", "improved FT-A*")}
+    for planner, (m, name) in marks.items():
+        ok = [r for r in vol if r.planner == planner and r.status == "ok"]
+        axes[0].loglog([r.voxels for r in ok], [r.wall_s for r in ok], m, label=name)
+        axes[1].loglog([r.voxels for r in ok], [r.rss_gb for r in ok], m, label=name)
+        okp = [r for r in path if r.planner == planner and r.status == "ok"]
+        axes[2].plot([r.straight_m for r in okp], [r.wall_s for r in okp], m, label=name)
+    ok_all = [r for r in vol if r.status == "ok"]
+    if ok_all:  # a slope-1 guide: cost proportional to the volume
+        lo, hi = min(r.voxels for r in ok_all), max(r.voxels for r in ok_all)
+        for ax, key in ((axes[0], "wall_s"), (axes[1], "rss_gb")):
+            top = max((r for r in ok_all if r.voxels == hi), key=lambda r: getattr(r, key))
+            y = getattr(top, key)
+            ax.loglog([lo, hi], [y * lo / hi, y], "--", color="grey", lw=1, label="∝ volume")
+    refused = [r for r in vol if r.status != "ok"]
+    for r in {r.voxels: r for r in refused}.values():
+        for ax in axes[:2]:
+            ax.axvline(r.voxels, color="grey", ls=":", lw=1)
+        axes[1].annotate(r.status.split(" (")[0], (r.voxels, 0.5), rotation=90, fontsize=8, color="grey",
+                         xycoords=("data", "axes fraction"), ha="right", va="center")
+    axes[0].set(xlabel="world volume (voxels, 1 m)", ylabel="process wall time (s)", title="time vs volume")
+    axes[1].set(xlabel="world volume (voxels, 1 m)", ylabel="peak RSS (GB)", title="peak RSS vs volume")
+    title = f"time vs path length ({path[0].label} m world)" if path else "time vs path length"
+    axes[2].set(xlabel="start–goal distance (m)", ylabel="process wall time (s)", title=title, ylim=(0, None))
+    from matplotlib.ticker import FuncFormatter
+
+    for ax in axes[:2]:
+        ax.yaxis.set_major_formatter(FuncFormatter(lambda y, _: f"{y:g}"))
+        ax.yaxis.set_minor_formatter(FuncFormatter(lambda y, _: ""))
+    for ax in axes:
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+    fig.suptitle("Dense world baseline (issue #13): `ftastar plan` child process, 2-core machine", fontsize=11)
+    fig.tight_layout()
+    out.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(out, dpi=110)
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="3 volumes and 2 path lengths on a small world (< 2 min)")
+    ap.add_argument("--max-gb", type=float, default=14.0,
+                    help="skip worlds whose memory estimate passes this, GB (default 14: the machine has 24 GiB)")
+    ap.add_argument("--budget", type=float, default=420.0, help="time budget of the volume series, s (default 420)")
+    ap.add_argument("--timeout", type=float, default=150.0, help="kill a child after this, s (default 150)")
+    ap.add_argument("--seed", type=int, default=1, help="generator seed (default 1)")
+    ap.add_argument("--plot", type=Path, default=None, help="write the figure here (PNG)")
+    ap.add_argument("--json", type=Path, default=None, help="write the raw rows here")
+    ap.add_argument("--from-json", type=Path, default=None,
+                    help="print the tables and plot from rows written by --json, without running")
+    args = ap.parse_args(argv)
+    if args.from_json:
+        rows = [Row(**r) for r in json.loads(args.from_json.read_text(encoding="utf-8"))]
+        report([r for r in rows if r.series == "volume"], [r for r in rows if r.series == "path"], args)
+        return 0
+    with tempfile.TemporaryDirectory(prefix="ftastar-scale-") as td:
+        tmp = Path(td)
+        warm, _ = make_world(1e6, 0, tmp / "warm.yaml")
+        for planner in PLANNERS:
+            run_child(warm, planner, args.timeout)
+        budget = Budget(args.budget)
+        vol = volume_series(QUICK_VOLUMES if args.quick else VOLUMES, args, tmp, budget)
+        budget.end = time.perf_counter() + (60.0 if args.quick else 120.0)
+        pth = path_series(QUICK_PATH_WORLD if args.quick else PATH_WORLD,
+                          QUICK_PATH_DISTANCES_M if args.quick else PATH_DISTANCES_M, args, tmp, budget)
+    if args.json:
+        args.json.write_text(json.dumps([r.__dict__ for r in vol + pth], indent=1), encoding="utf-8")
+    report(vol, pth, args)
+    return 0
+
+
+def report(vol: list[Row], pth: list[Row], args: argparse.Namespace) -> None:
+    """Print the markdown tables; write the figure if asked."""
+    print(f"Dense-world scaling, {time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, "
+          f"density {DENSITY_PER_1E6} obstacles per 10^6 m^3, half-extents {SIZE_RANGE_M} m, seed {args.seed}\n")
+    print("### Against volume\n")
+    print(table(vol, False))
+    print("\n### Against path length\n")
+    print(table(pth, True))
+    if args.plot:
+        plot(vol, pth, args.plot)
+        print(f"\nwrote {args.plot}", file=sys.stderr)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
