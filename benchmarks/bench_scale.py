@@ -14,7 +14,7 @@ expanded nodes and the path length from its JSON.
 A world the program itself refuses (its estimate, :func:`ftastar.world.grid.estimate_memory_bytes`,
 over 80 % of the available memory: exit 2 before allocating) is recorded as
 ``refused (estimate X)``; a world under that limit but with an estimate over
-``--max-gb`` is not run (``skipped``), to leave room for the rest of the machine; a run that would pass the time
+``--max-gib`` is not run (``skipped``), to leave room for the rest of the machine; a run that would pass the time
 budget (projected from the last run of the same planner, linear in the volume)
 is skipped and says so.  A second series keeps one world and moves the goal
 along x so the start-goal distance grows.
@@ -45,7 +45,7 @@ PLANNERS = ("astar", "improved-ft-astar")
 HEIGHT_M = 100.0
 DENSITY_PER_1E6 = 0.2  # obstacles per 10^6 m^3 (the #13 2000 x 2000 x 150 m world has 120 in 6e8 m^3)
 SIZE_RANGE_M = (20.0, 60.0)
-VOLUMES = (1e7, 3e7, 1e8, 3e8, 1e9, 3e9, 1e10)
+VOLUMES = (1e7, 3e7, 1e8, 3e8, 6e8, 1e9, 3e9, 1e10)
 QUICK_VOLUMES = (1e7, 3e7, 1e8)
 PATH_WORLD = 1e8  # voxels of the path-length world
 PATH_DISTANCES_M = (100.0, 200.0, 400.0, 800.0)
@@ -63,7 +63,7 @@ class Row:
     planner: str
     status: str = "ok"
     wall_s: float | None = None
-    rss_gb: float | None = None
+    rss_gib: float | None = None
     expanded: int | None = None
     length_m: float | None = None
     straight_m: float | None = None
@@ -89,14 +89,14 @@ def make_world(voxels: float, seed: int, out: Path) -> tuple[Path, dict]:
     return out, yaml.safe_load(text)
 
 
-def estimate_gb(size: tuple[float, float, float]) -> float:
-    """The program's own memory estimate (world + safety field) for a 1 m grid of ``size``, GB (1e9 bytes)."""
+def estimate_gib(size: tuple[float, float, float]) -> float:
+    """The program's own memory estimate (world + safety field) for a 1 m grid of ``size``, GiB."""
     grid = VoxelGrid.from_size(size, (1.0, 1.0, 1.0), field="size")
-    return estimate_memory_bytes(grid, True) / 1e9
+    return estimate_memory_bytes(grid, True) / 2**30
 
 
 def run_child(world: Path, planner: str, timeout_s: float) -> tuple[int | None, float, float, str, str]:
-    """``ftastar plan WORLD --planner P --json`` in a child; (exit code, wall s, peak RSS GB, stdout, stderr)."""
+    """``ftastar plan WORLD --planner P --json`` in a child; (exit code, wall s, peak RSS GiB, stdout, stderr)."""
     cmd = [sys.executable, "-m", "ftastar.cli.main", "plan", str(world), "--planner", planner, "--json", "--quiet"]
     with tempfile.TemporaryFile() as out, tempfile.TemporaryFile() as err:
         t0 = time.perf_counter()
@@ -119,8 +119,8 @@ def run_child(world: Path, planner: str, timeout_s: float) -> tuple[int | None, 
         out.seek(0)
         err.seek(0)
         code = None if status is None else os.waitstatus_to_exitcode(status)
-        rss_gb = rusage.ru_maxrss * 1024 / 1e9  # ru_maxrss is KiB on Linux
-        return code, wall, rss_gb, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace")
+        rss_gib = rusage.ru_maxrss / 2**20  # ru_maxrss is KiB on Linux
+        return code, wall, rss_gib, out.read().decode("utf-8", "replace"), err.read().decode("utf-8", "replace")
 
 
 def _straight(d: dict) -> float:
@@ -128,16 +128,21 @@ def _straight(d: dict) -> float:
     return sum((a - b) ** 2 for a, b in zip(s, g)) ** 0.5
 
 
-def measure(row: Row, world: Path, timeout_s: float) -> Row:
-    """Run one child and fill ``row`` from its exit code, resources and JSON."""
-    code, wall, rss, out, err = run_child(world, row.planner, timeout_s)
-    row.wall_s, row.rss_gb = wall, rss
+def measure(row: Row, world: Path, timeout_s: float, repeat: int = 1) -> Row:
+    """Run one child (best wall of ``repeat``) and fill ``row`` from its exit code, resources and JSON."""
+    runs = [run_child(world, row.planner, timeout_s)]
+    while len(runs) < repeat and runs[-1][0] == 0:
+        runs.append(run_child(world, row.planner, timeout_s))
+    code, wall, rss, out, err = min(runs, key=lambda r: r[1]) if runs[-1][0] == 0 else runs[-1]
+    if len(runs) > 1:
+        row.note = (row.note + "; " if row.note else "") + "walls " + " / ".join(f"{r[1]:.1f}" for r in runs) + " s"
+    row.wall_s, row.rss_gib = wall, rss
     if code is None:
         row.status, row.note = "timeout", f"killed after {timeout_s:.0f} s"
     elif code == 2:
         m = re.search(r"needs about ([0-9.]+ ?[KMGT]i?B)", err)
         row.status = f"refused (estimate {m.group(1)})" if m else "refused"
-        row.note = err.strip().splitlines()[-1][:160] if err.strip() else ""
+        row.note = ""
     elif code != 0 and code != 3:
         row.status, row.note = f"exit {code}", (err.strip().splitlines() or [""])[-1][:160]
     else:
@@ -173,28 +178,28 @@ def volume_series(volumes, args, tmp: Path, budget: Budget) -> list[Row]:
         size = world_size(v)
         vox = size[0] * size[1] * size[2]
         label = f"{int(size[0])}x{int(size[1])}x{int(size[2])}"
-        est = estimate_gb(size)
+        est = estimate_gib(size)
         path = None
         for planner in PLANNERS:
             row = Row("volume", label, vox, planner)
             proj = budget.projection(planner, vox)
-            refuses = est * 1e9 > 0.8 * available_memory_bytes()  # the program's own limit: it exits 2 at once
-            if est > args.max_gb and not refuses:
-                row.status, row.note = "skipped", f"estimate {est:.1f} GB > --max-gb {args.max_gb:g}"
-            elif proj is not None and proj > budget.left():
+            refuses = est * 2**30 > 0.8 * available_memory_bytes()  # the program's own limit: it exits 2 at once
+            if est > args.max_gib and not refuses:
+                row.status, row.note = "skipped", f"estimate {est:.1f} GiB > --max-gib {args.max_gib:g}"
+            elif proj is not None and proj * args.repeat > budget.left() and not refuses:
                 row.status, row.note = "skipped", f"projected {proj:.0f} s > budget left {max(0, budget.left()):.0f} s"
             else:
                 if path is None:
                     path, d = make_world(v, args.seed, tmp / f"vol-{label}.yaml")
                     n_obs = len(d["world"]["obstacles"])
                 row.straight_m = _straight(d)
-                row.note = f"{n_obs} obstacles, estimate {est:.1f} GB"
-                measure(row, path, args.timeout)
+                row.note = f"{n_obs} obstacles, estimate {est:.1f} GiB"
+                measure(row, path, args.timeout, args.repeat)
                 if row.wall_s is not None and row.status == "ok":
                     budget.last[planner] = (row.wall_s, vox)
             rows.append(row)
             print(f"  {row.series} {label} {planner}: {row.status} {row.wall_s or 0:.1f} s "
-                  f"{row.rss_gb or 0:.2f} GB", file=sys.stderr, flush=True)
+                  f"{row.rss_gib or 0:.2f} GiB", file=sys.stderr, flush=True)
     return rows
 
 
@@ -214,7 +219,7 @@ def path_series(world_voxels: float, distances, args, tmp: Path, budget: Budget)
             if budget.left() < 0:
                 row.status, row.note = "skipped", "time budget spent"
             else:
-                measure(row, p, args.timeout)
+                measure(row, p, args.timeout, args.repeat)
             rows.append(row)
             print(f"  path {dist:.0f} m {planner}: {row.status} {row.wall_s or 0:.1f} s", file=sys.stderr, flush=True)
     return rows
@@ -225,12 +230,12 @@ def _f(x, fmt: str) -> str:
 
 
 def table(rows: list[Row], by_path: bool) -> str:
-    head = ("| start–goal (m) | planner | status | wall (s) | peak RSS (GB) | expanded | path (m) | note |"
+    head = ("| start–goal (m) | planner | status | wall (s) | peak RSS (GiB) | expanded | path (m) | note |"
             if by_path else
-            "| world (m, 1 m voxels) | voxels | planner | status | wall (s) | peak RSS (GB) | expanded | path (m) | note |")
+            "| world (m, 1 m voxels) | voxels | planner | status | wall (s) | peak RSS (GiB) | expanded | path (m) | note |")
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
-        cells = [_f(r.wall_s, ".1f") if r.status == "ok" else "—", _f(r.rss_gb, ".2f") if r.status == "ok" else "—",
+        cells = [_f(r.wall_s, ".1f") if r.status == "ok" else "—", _f(r.rss_gib, ".2f") if r.status == "ok" else "—",
                  _f(r.expanded, ",d"), _f(r.length_m, ".0f"), r.note]
         first = [_f(r.straight_m, ".0f")] if by_path else [r.label, f"{r.voxels:.1e}"]
         lines.append("| " + " | ".join([*first, r.planner, r.status, *cells]) + " |")
@@ -248,13 +253,16 @@ def plot(vol: list[Row], path: list[Row], out: Path) -> None:
     for planner, (m, name) in marks.items():
         ok = [r for r in vol if r.planner == planner and r.status == "ok"]
         axes[0].loglog([r.voxels for r in ok], [r.wall_s for r in ok], m, label=name)
-        axes[1].loglog([r.voxels for r in ok], [r.rss_gb for r in ok], m, label=name)
+        axes[1].loglog([r.voxels for r in ok], [r.rss_gib for r in ok], m, label=name)
         okp = [r for r in path if r.planner == planner and r.status == "ok"]
         axes[2].plot([r.straight_m for r in okp], [r.wall_s for r in okp], m, label=name)
+        for r in okp:  # the expanded nodes explain the outliers
+            axes[2].annotate(f"{r.expanded:,} exp.", (r.straight_m, r.wall_s), textcoords="offset points",
+                             xytext=(4, 6 if planner == "improved-ft-astar" else -12), fontsize=7)
     ok_all = [r for r in vol if r.status == "ok"]
     if ok_all:  # a slope-1 guide: cost proportional to the volume
         lo, hi = min(r.voxels for r in ok_all), max(r.voxels for r in ok_all)
-        for ax, key in ((axes[0], "wall_s"), (axes[1], "rss_gb")):
+        for ax, key in ((axes[0], "wall_s"), (axes[1], "rss_gib")):
             top = max((r for r in ok_all if r.voxels == hi), key=lambda r: getattr(r, key))
             y = getattr(top, key)
             ax.loglog([lo, hi], [y * lo / hi, y], "--", color="grey", lw=1, label="∝ volume")
@@ -265,9 +273,11 @@ def plot(vol: list[Row], path: list[Row], out: Path) -> None:
         axes[1].annotate(r.status.split(" (")[0], (r.voxels, 0.5), rotation=90, fontsize=8, color="grey",
                          xycoords=("data", "axes fraction"), ha="right", va="center")
     axes[0].set(xlabel="world volume (voxels, 1 m)", ylabel="process wall time (s)", title="time vs volume")
-    axes[1].set(xlabel="world volume (voxels, 1 m)", ylabel="peak RSS (GB)", title="peak RSS vs volume")
+    axes[1].set(xlabel="world volume (voxels, 1 m)", ylabel="peak RSS (GiB)", title="peak RSS vs volume")
     title = f"time vs path length ({path[0].label} m world)" if path else "time vs path length"
-    axes[2].set(xlabel="start–goal distance (m)", ylabel="process wall time (s)", title=title, ylim=(0, None))
+    axes[2].set(xlabel="start–goal distance (m)", ylabel="process wall time (s)", title=title)
+    axes[2].margins(x=0.12, y=0.15)
+    axes[2].set_ylim(bottom=0)
     from matplotlib.ticker import FuncFormatter
 
     for ax in axes[:2]:
@@ -285,8 +295,9 @@ def plot(vol: list[Row], path: list[Row], out: Path) -> None:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="3 volumes and 2 path lengths on a small world (< 2 min)")
-    ap.add_argument("--max-gb", type=float, default=14.0,
-                    help="skip worlds whose memory estimate passes this, GB (default 14: the machine has 24 GiB)")
+    ap.add_argument("--max-gib", type=float, default=14.0,
+                    help="skip worlds whose memory estimate passes this, GiB (default 14: the machine has 24 GiB)")
+    ap.add_argument("--repeat", type=int, default=1, help="runs per row, the best wall is kept (default 1)")
     ap.add_argument("--budget", type=float, default=420.0, help="time budget of the volume series, s (default 420)")
     ap.add_argument("--timeout", type=float, default=150.0, help="kill a child after this, s (default 150)")
     ap.add_argument("--seed", type=int, default=1, help="generator seed (default 1)")
