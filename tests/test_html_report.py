@@ -271,3 +271,19 @@ def test_hostile_names_do_not_run(browser, evil_report):
     names = [t["name"] for t in rep.plots[0]["traces"] if (t.get("meta") or {}).get("role") == "path"]
     assert names == ["&lt;img src=x onerror='window.__pwned=3'&gt;"]
     assert "<img src=x onerror='window.__pwned=3'>" in rep.actions  # the legend shows it literally
+
+
+def test_tracking_table_shows_the_flight_failure_and_oscillation_metrics():
+    from types import SimpleNamespace
+
+    from ftastar.viz.report_panels import tracking_table_html
+
+    tr = SimpleNamespace(reached_goal=False, reason="collision", time_to_goal_s=None, max_cross_track_error_m=10.32,
+                         rms_cross_track_error_m=3.39, min_clearance_flown_m=-2.77, collision_time_s=121.6,
+                         goal_miss_m=None, max_yaw_rate_saturation_s=15.1, heading_oscillation_deg=0.48,
+                         flown_distance_m=640.0, energy_j=72500.0)
+    html = tracking_table_html({"astar": None}, {"astar": tr})
+    for head in ("first contact (s)", "goal miss (m)", "time at yaw-rate limit (s)", "heading oscillation (deg)"):
+        assert f"<th>{head}</th>" in html
+    for value in ("121.6", "15.1", "0.48", "collision", "-2.77"):
+        assert value in html, value

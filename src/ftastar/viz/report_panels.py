@@ -112,9 +112,12 @@ def metrics_table_html(setup, runs: dict) -> str:
 
 
 def tracking_table_html(runs: dict, flown: dict) -> str:
+    """The flight metrics of every flown planner (the ``track`` JSON's numbers) as an HTML table."""
     cols = (("reached goal", "reached_goal", 0), ("reason", "reason", 0), ("time to goal (s)", "time_to_goal_s", 1),
             ("max cross-track (m)", "max_cross_track_error_m", 2), ("rms cross-track (m)", "rms_cross_track_error_m", 2),
-            ("min clearance flown (m)", "min_clearance_flown_m", 2), ("flown distance (m)", "flown_distance_m", 1),
+            ("min clearance flown (m)", "min_clearance_flown_m", 2), ("first contact (s)", "collision_time_s", 1),
+            ("goal miss (m)", "goal_miss_m", 2), ("time at yaw-rate limit (s)", "max_yaw_rate_saturation_s", 1),
+            ("heading oscillation (deg)", "heading_oscillation_deg", 2), ("flown distance (m)", "flown_distance_m", 1),
             ("energy (J)", "energy_j", 0))
     rows = []
     names = list(runs)
