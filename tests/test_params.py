@@ -34,11 +34,14 @@ def _bad_values(p):
     return out
 
 
-CASES = [(name, p) for name in planner_names() for p in planner_class(name).params]
+BUILTIN = planner_names()  # collected before any test registers a plugin
+CASES = [(name, p) for name in BUILTIN for p in planner_class(name).params]
 
 
 def test_every_builtin_planner_declares_documented_parameters():
-    for name in planner_names():
+    from ftastar.planners.registry import is_builtin
+
+    for name in [n for n in planner_names() if is_builtin(n)]:
         cls = planner_class(name)
         assert len(cls.params.names()) > 0, name
         for p in cls.params:
@@ -60,7 +63,7 @@ def test_every_parameter_is_settable_and_refuses_bad_values(planner, param):
         assert f"planner.{param.name}" in str(err.value), (bad, str(err.value))
 
 
-@pytest.mark.parametrize("planner", planner_names())
+@pytest.mark.parametrize("planner", BUILTIN)
 def test_unknown_parameter_is_refused_by_name(planner):
     with pytest.raises(InputError, match=r"planner\.warp_speed: unknown parameter; allowed: "):
         make_planner(planner, warp_speed=3)
@@ -204,7 +207,7 @@ def test_parameters_reach_the_planner_from_scenario_and_sweep_grid():
         expand_runs(bad)
 
 
-@pytest.mark.parametrize("planner", [*planner_names(), "ompl:RRTstar"])
+@pytest.mark.parametrize("planner", [*BUILTIN, "ompl:RRTstar"])
 def test_help_params_lists_every_parameter(planner):
     from contract import run_cli
 
@@ -228,3 +231,22 @@ def test_cli_sets_improved_search_parameters_and_names_bad_ones():
                       ("heuristic_weight=.inf", "planner.heuristic_weight"), ("max_expansions=true", "max_expansions"),
                       ("max_expansions=1e400", "max_expansions"), ("max_expansions=-1", "max_expansions")):
         assert_contract(run_cli(["plan", "paper-6", "--planner", "improved-ft-astar", "--param", arg]), 2, name)
+
+
+def test_plain_plugin_planners_keep_a_checked_signature():
+    """A user's planner registered without a ParamSet: unknown names are InputError, not a TypeError."""
+    from ftastar.planners.registry import is_stochastic, register
+
+    @register("test-plain-plugin")
+    class Plain:
+        def __init__(self, seed: int = 0, width: float = 1.0):
+            self.seed, self.width = seed, width
+
+        def plan(self, problem):  # pragma: no cover - not called
+            raise NotImplementedError
+
+    assert make_planner("test-plain-plugin", width=2.0).width == 2.0
+    assert is_stochastic("test-plain-plugin")
+    assert "width" in describe_params("test-plain-plugin")
+    with pytest.raises(InputError, match=r"planner\.height: unknown parameter; allowed: seed, width"):
+        make_planner("test-plain-plugin", height=1)

@@ -10,11 +10,13 @@ module on another.
 from __future__ import annotations
 
 import importlib
+import inspect
 from collections.abc import Callable
 from typing import Any
 
 from ..errors import InputError
 from .base import Planner
+from .params import ParamSet
 
 _REGISTRY: dict[str, Callable[..., Planner]] = {}
 
@@ -65,7 +67,14 @@ def is_stochastic(name: str) -> bool:
         return True
     _load_all()
     cls = _REGISTRY.get(name)
-    return cls is not None and "seed" in getattr(cls, "params", ())
+    return cls is not None and "seed" in _param_names(cls)
+
+
+def _param_names(cls: Any) -> list[str]:
+    """A planner class's parameter names: its declaration, or (a plain plugin class) its ``__init__``."""
+    if isinstance(getattr(cls, "params", None), ParamSet):
+        return cls.params.names()
+    return [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "args", "kwargs")]
 
 
 def make_planner(name: str, **params: Any) -> Planner:
@@ -83,7 +92,18 @@ def make_planner(name: str, **params: Any) -> Planner:
         except ImportError:
             raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
         return OMPLPlanner(name[5:], **params)
-    return planner_class(name)(**params)
+    cls = planner_class(name)
+    if isinstance(getattr(cls, "params", None), ParamSet):
+        return cls(**params)  # declared parameters validate themselves
+    # a plain plugin class (registered without a ParamSet): names checked against its __init__
+    allowed = _param_names(cls)
+    for k in params:
+        if k not in allowed:
+            raise InputError(f"planner.{k}", f"unknown parameter; allowed: {', '.join(allowed) or 'none'}")
+    try:
+        return cls(**params)
+    except (TypeError, ValueError) as err:
+        raise InputError(f"planner ({name})", str(err)) from None
 
 
 def describe_params(name: str) -> str:
@@ -97,7 +117,9 @@ def describe_params(name: str) -> str:
                 f"(snake_case of its set<Name> methods): {own}")
     cls = planner_class(name)
     doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
-    return f"{name}: {doc}\nparameters:\n{cls.params.describe()}"
+    if isinstance(getattr(cls, "params", None), ParamSet):
+        return f"{name}: {doc}\nparameters:\n{cls.params.describe()}"
+    return f"{name}: {doc}\nparameters (undeclared plugin, from its __init__): {', '.join(_param_names(cls)) or 'none'}"
 
 
 def is_builtin(name: str) -> bool:
