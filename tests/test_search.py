@@ -216,13 +216,18 @@ def test_segment_voxels_are_the_exact_traversed_set(res):
             assert _box_hits_segment(p, q, lo, lo + res)
 
 
-def test_segment_max_is_the_max_over_traversed_voxels_and_the_old_sampler_under_reads():
+@pytest.mark.parametrize("storage", ["dense", "sparse"])
+def test_segment_max_is_the_max_over_traversed_voxels_and_the_old_sampler_under_reads(storage):
     """Eq. 27 reads the exact maximum; sampling every 0.5 voxel misses clipped peak voxels."""
-    from ftastar.world.validity import make_occupancy, segment_max
+    from ftastar.world.store import blocks_of_dense, build_block_occupancy
+    from ftastar.world.validity import dense_field_view, make_occupancy, segment_max
 
     n = 24
     g = VoxelGrid((0, 0, 0), (1, 1, 1), (n, n, n))
-    occ = make_occupancy(g, g.new_padded(np.uint8, 0, border=1))
+    if storage == "dense":
+        occ = make_occupancy(g, g.new_padded(np.uint8, 0, border=1))
+    else:
+        occ = build_block_occupancy(g, [], 0.0, edge=8)
     rng = np.random.default_rng(3)
     # a unit safety-like field: Gaussian bumps of sigma' = 5 voxels around random centres
     c = np.stack(np.meshgrid(*[np.arange(n) + 0.5] * 3, indexing="ij"), -1)
@@ -230,7 +235,7 @@ def test_segment_max_is_the_max_over_traversed_voxels_and_the_old_sampler_under_
     field3 = np.exp(-((c[..., None, :] - centres) ** 2).sum(-1) / (2 * 5.0**2)).max(-1).astype(np.float32)
     padded = g.new_padded(np.float32, 0, border=1)
     VoxelGrid.interior(padded)[:] = field3
-    flat = padded.reshape(-1)
+    flat = dense_field_view(padded) if storage == "dense" else blocks_of_dense(occ, g, padded)
     under = 0
     trials = 150
     for _ in range(trials):

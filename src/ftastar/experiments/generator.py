@@ -379,7 +379,7 @@ def scenario_yaml(scenario) -> str:
         if d.get(k) is None:
             d.pop(k, None)
     w = d["world"]
-    for k in ("voxel_map", "terrain"):
+    for k in ("voxel_map", "terrain", "storage"):
         if w.get(k) is None:
             w.pop(k, None)
     return head + yaml.dump(d, Dumper=_Dumper, sort_keys=False, width=100, allow_unicode=True)

@@ -33,7 +33,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..world.grid import VoxelGrid
-from ..world.obstacles import iter_blocks
+from ..world.obstacles import iter_blocks, voxel_range
+from ..world.validity import FIELD_UNFILLED, FIELD_ZERO, FieldView, dense_field_view
 
 
 @dataclass(frozen=True)
@@ -136,6 +137,42 @@ def gaussian(d_m, sigma_m: float, amplitude: float) -> np.ndarray:
     return amplitude * np.exp(-(d * d) / (2.0 * sigma_m * sigma_m))
 
 
+def _field_sources(world) -> list:
+    """The analytic sources of the field, in the order their contributions are added."""
+    return list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
+
+
+def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: float, out: np.ndarray,
+                       window: tuple[np.ndarray, np.ndarray] | None, sources: list | None = None) -> int:
+    """Add every analytic source's potential to ``out`` (float32, the window's voxel box); voxels evaluated.
+
+    The same voxel centres, distances, float32 rounding, cut-off and source order as for
+    the whole grid, so a block's values equal the dense field's bit for bit.
+    """
+    grid: VoxelGrid = world.grid
+    A = params.amplitude
+    floor = np.float32(params.cutoff * A)
+    off = np.zeros(3, dtype=np.int64) if window is None else window[0]
+    evaluated = 0
+    for ob in (sources if sources is not None else _field_sources(world)):
+        lo, hi = ob.aabb()
+        for sl, xs, ys, zs in iter_blocks(grid, lo - dcut, hi + dcut, window=window):
+            if params.form == "surface" or not hasattr(ob, "centre"):
+                e = gaussian(ob.signed_distance(xs, ys, zs), sigma, A)
+            else:
+                c = ob.centre
+                e = A * np.exp(-((xs - c[0]) ** 2 + (ys - c[1]) ** 2 + (zs - c[2]) ** 2) / (2 * sigma * sigma))
+            evaluated += e.size
+            e = e.astype(np.float32)
+            e[e < floor] = 0.0
+            osl = tuple(slice(si.start - o, si.stop - o) for si, o in zip(sl, off))
+            if params.combine == "sum":
+                out[osl] += e
+            else:
+                np.maximum(out[osl], e, out=out[osl])
+    return evaluated
+
+
 def build_safety_field(world, params: SafetyFieldParams, motion: Motion) -> tuple[np.ndarray, dict]:
     """The safety potential on the padded grid (float32) and build statistics.
 
@@ -148,41 +185,23 @@ def build_safety_field(world, params: SafetyFieldParams, motion: Motion) -> tupl
     sigma = dynamic_sigma(params, motion)
     dcut = cutoff_distance(params, sigma)
     A = params.amplitude
-    floor = np.float32(params.cutoff * A)
     field = grid.new_padded(np.float32, 0.0)
     inner = VoxelGrid.interior(field)
-    evaluated = 0
-
-    def accumulate(sl, e):
-        e = e.astype(np.float32)
-        e[e < floor] = 0.0
-        if params.combine == "sum":
-            inner[sl] += e
-        else:
-            np.maximum(inner[sl], e, out=inner[sl])
-
-    sources = list(world.obstacles)
-    if world.terrain is not None:
-        sources.append(world.terrain)
-    for ob in sources:
-        lo, hi = ob.aabb()
-        for sl, xs, ys, zs in iter_blocks(grid, lo - dcut, hi + dcut):
-            if params.form == "surface" or not hasattr(ob, "centre"):
-                e = gaussian(ob.signed_distance(xs, ys, zs), sigma, A)
-            else:
-                c = ob.centre
-                e = A * np.exp(-((xs - c[0]) ** 2 + (ys - c[1]) ** 2 + (zs - c[2]) ** 2) / (2 * sigma * sigma))
-            evaluated += e.size
-            accumulate(sl, e)
+    evaluated = _accumulate_window(world, params, sigma, dcut, inner, None)
     if world.voxel_map is not None and world.voxel_map.blocked.any():
         from scipy.ndimage import distance_transform_edt
 
         d = distance_transform_edt(~world.voxel_map.blocked, sampling=grid.resolution)
         # centre-to-centre distance; the blocked voxel's face is half a voxel nearer
         d -= 0.5 * grid.resolution.min()
-        accumulate((slice(None),) * 3, gaussian(d, sigma, A))
+        e = gaussian(d, sigma, A).astype(np.float32)
+        e[e < np.float32(params.cutoff * A)] = 0.0
+        if params.combine == "sum":
+            inner += e
+        else:
+            np.maximum(inner, e, out=inner)
         evaluated += d.size
-        del d
+        del d, e
     stats = {"sigma_eff_m": sigma, "cutoff_m": dcut, "evaluated_voxels": int(evaluated),
              "nonzero_voxels": int(np.count_nonzero(inner)), "build_s": time.perf_counter() - t0,
              "bytes": int(field.nbytes)}
@@ -213,47 +232,210 @@ def safety_at_points(world, params: SafetyFieldParams, motion: Motion, points_m)
     return out
 
 
-@dataclass(frozen=True)
 class SafetyField:
-    """A unit-amplitude safety field on a world's padded grid, and how it was built.
+    """A unit-amplitude safety field in a world's blocks, filled where a search looks.
+
+    For a dense world the whole padded field is built at once (the one-block
+    layout).  For a sparse world a block's values are computed the first time a
+    search, a pruning pass or a lookup needs them (with its 26 neighbours, one numpy
+    pass): blocks no source's cut-off box reaches are zero without evaluation.
 
     Attributes
     ----------
-    values : ndarray, float32, the grid's padded shape
-        E / A: 1 at an obstacle surface (and inside), falling with the distance.
-        Every planner scales it by its own amplitude (sum and max are linear in A).
     params : SafetyFieldParams
         The parameters (amplitude 1).
     motion : Motion
     sigma_eff_m, cutoff_m : float
         sigma' of eq. 19 and the distance beyond which the field is zero (metres).
     build_s : float
-        Seconds the build took (charged to every planner that uses the field, cached or not).
+        Seconds the eager part took (the whole field for a dense world; the block
+        fills are timed in ``stats["fill_s"]`` and counted by the search that caused them).
     stats : dict
-        Evaluated and non-zero voxel counts, bytes.
+        Evaluated and non-zero voxel counts, filled blocks, bytes.
+
+    E / A is 1 at an obstacle surface (and inside), falling with the distance; every
+    planner scales it by its own amplitude (sum and max are linear in A).
     """
 
-    values: np.ndarray
-    params: SafetyFieldParams
-    motion: Motion
-    sigma_eff_m: float
-    cutoff_m: float
-    build_s: float
-    stats: dict
+    def __init__(self, world, params: SafetyFieldParams, motion: Motion):
+        self.world = world
+        self.params = params
+        self.motion = motion
+        self.sigma_eff_m = dynamic_sigma(params, motion)
+        self.cutoff_m = cutoff_distance(params, self.sigma_eff_m)
+        occ = world.occupancy
+        self._occ = occ
+        self._dense: np.ndarray | None = None
+        self.stats: dict = {"fill_s": 0.0, "filled_blocks": 0, "evaluated_voxels": 0}
+        t0 = time.perf_counter()
+        if occ.nblocks == (1, 1, 1):
+            values, st = build_safety_field(world, params, motion)
+            self._dense = values
+            self._view = dense_field_view(values)
+            self.stats.update({k: v for k, v in st.items() if k not in ("sigma_eff_m", "cutoff_m", "build_s")})
+            self.stats["nonzero_voxels"] = st["nonzero_voxels"]
+        else:
+            self._sources = _field_sources(world)
+            if world.voxel_map is not None:
+                raise ValueError("a voxel-map world is stored dense")
+            self._ranges = []
+            for ob in self._sources:
+                lo, hi = ob.aabb()
+                self._ranges.append(voxel_range(world.grid, lo - self.cutoff_m, hi + self.cutoff_m))
+            n_blocks = int(np.prod(occ.nblocks))
+            self._slot = np.full(n_blocks, FIELD_UNFILLED, dtype=np.int32)
+            self._data = np.zeros(0, dtype=np.float32)
+            self._used = 0
+            self._view = FieldView(self._slot, self._data, np.full(1, -1, dtype=np.int64))
+        self.build_s = time.perf_counter() - t0
+
+    # ------------------------------------------------------------ access
+    def view(self) -> FieldView:
+        """The numba-passable :class:`~ftastar.world.validity.FieldView` (refetch after a fill)."""
+        return self._view
+
+    @property
+    def bytes(self) -> int:
+        """Bytes the field holds."""
+        if self._dense is not None:
+            return int(self._dense.nbytes)
+        return int(self._slot.nbytes + self._used * int(np.prod(self._occ.block)) * 4)
+
+    @property
+    def values(self) -> np.ndarray:
+        """The whole field as a padded float32 array (built on first use for a sparse world)."""
+        if self._dense is None:
+            from ..world.grid import check_memory_bytes
+
+            check_memory_bytes(4 * self.world.grid.n_padded, "world", "a dense copy of the safety field")
+            self._dense, _ = build_safety_field(self.world, self.params, self.motion)
+        return self._dense
 
     def at(self, world, points_m) -> np.ndarray:
-        """The field's value in the voxel of each point (outside the world: the padding's 0)."""
+        """The field's value in the voxel of each point (outside the world: 0)."""
         g = world.grid
-        return self.values.reshape(-1)[g.padded_flat_index(g.world_to_voxel(np.atleast_2d(points_m)))]
+        ijk = np.atleast_2d(g.world_to_voxel(np.atleast_2d(points_m)))
+        inside = g.index_in_bounds(ijk)
+        out = np.zeros(len(ijk), dtype=np.float32)
+        if self._dense is not None and self._occ.nblocks == (1, 1, 1):
+            out[inside] = self._dense.reshape(-1)[g.padded_flat_index(ijk[inside])]
+            return out
+        if not inside.any():
+            return out
+        e = np.asarray(self._occ.block, dtype=np.int64)
+        t = ijk[inside] + 1
+        bids = np.ravel_multi_index(tuple((t // e).T), self._occ.nblocks)
+        loc = np.ravel_multi_index(tuple((t % e).T), tuple(int(v) for v in e))
+        self.fill_blocks(np.unique(bids))
+        s = self._slot[bids].astype(np.int64)
+        vals = np.zeros(len(bids), dtype=np.float32)
+        has = s >= 0
+        vals[has] = self._data[s[has] * int(e.prod()) + loc[has]]
+        out[inside] = vals
+        return out
+
+    # ------------------------------------------------------------ filling
+    def fill_blocks(self, block_ids) -> None:
+        """Compute the given blocks (and their unfilled neighbours) exactly as the dense field would."""
+        if self._dense is not None and self._occ.nblocks == (1, 1, 1):
+            return
+        t0 = time.perf_counter()
+        occ = self._occ
+        nb = np.asarray(occ.nblocks, dtype=np.int64)
+        e = int(occ.block[0])
+        for b in np.atleast_1d(np.asarray(block_ids, dtype=np.int64)):
+            if self._slot[b] != FIELD_UNFILLED:
+                continue
+            c = np.asarray(np.unravel_index(int(b), tuple(nb)), dtype=np.int64)
+            lo_b = np.maximum(c - 1, 0)
+            hi_b = np.minimum(c + 2, nb)
+            self._fill_box(lo_b, hi_b, e)
+        self.stats["fill_s"] += time.perf_counter() - t0
+        self._view = FieldView(self._slot, self._data, self._view.need)
+
+    def _fill_box(self, lo_b: np.ndarray, hi_b: np.ndarray, e: int) -> None:
+        """Fill the unfilled blocks of the block box ``lo_b .. hi_b - 1``."""
+        grid = self.world.grid
+        nb = self._occ.nblocks
+        n = hi_b - lo_b
+        sub = self._slot.reshape(nb)[lo_b[0]:hi_b[0], lo_b[1]:hi_b[1], lo_b[2]:hi_b[2]]
+        todo = sub == FIELD_UNFILLED
+        if not todo.any():
+            return
+        # voxel window of the box (tiled t -> voxel t - 1), clipped to the grid
+        w_lo = np.maximum(lo_b * e - 1, 0)
+        w_hi = np.minimum(hi_b * e - 1, np.asarray(grid.shape, dtype=np.int64))
+        srcs = [ob for ob, (rlo, rhi) in zip(self._sources, self._ranges)
+                if np.all(np.minimum(rhi, w_hi) > np.maximum(rlo, w_lo))]
+        if not srcs or np.any(w_hi <= w_lo):
+            sub[todo] = FIELD_ZERO
+            return
+        win = np.zeros(tuple(w_hi - w_lo), dtype=np.float32)
+        self.stats["evaluated_voxels"] += _accumulate_window(self.world, self.params, self.sigma_eff_m, self.cutoff_m,
+                                                             win, (w_lo, w_hi), srcs)
+        # place the window in the block box's tiled frame and cut it into blocks
+        box = np.zeros(tuple(n * e), dtype=np.float32)
+        o = w_lo + 1 - lo_b * e
+        box[o[0]:o[0] + win.shape[0], o[1]:o[1] + win.shape[1], o[2]:o[2] + win.shape[2]] = win
+        blocks = box.reshape(n[0], e, n[1], e, n[2], e).transpose(0, 2, 4, 1, 3, 5).reshape(int(n.prod()), -1)
+        flat_todo = todo.reshape(-1)
+        nonzero = blocks.any(axis=1)
+        store = flat_todo & nonzero
+        zero = flat_todo & ~nonzero
+        sub_flat = np.arange(int(n.prod())).reshape(tuple(n))
+        idx = np.stack(np.unravel_index(sub_flat.reshape(-1), tuple(n)), axis=-1) + lo_b
+        bids = np.ravel_multi_index(tuple(idx.T), nb)
+        self._slot[bids[zero]] = FIELD_ZERO
+        k = int(store.sum())
+        if k:
+            bv = e**3
+            need = (self._used + k) * bv
+            if need > len(self._data):
+                grown = np.zeros(max(need, 2 * len(self._data)), dtype=np.float32)
+                grown[: self._used * bv] = self._data[: self._used * bv]
+                self._data = grown
+            slots = np.arange(self._used, self._used + k, dtype=np.int32)
+            self._data.reshape(-1, bv)[slots] = blocks[store]
+            self._slot[bids[store]] = slots
+            self._used += k
+            self.stats["filled_blocks"] += k
+
+    def fill_all(self) -> None:
+        """Fill every block (e.g. before a pass that reads the whole field)."""
+        if self._dense is not None and self._occ.nblocks == (1, 1, 1):
+            return
+        nb = np.asarray(self._occ.nblocks, dtype=np.int64)
+        step = 8
+        for x in range(0, nb[0], step):
+            for y in range(0, nb[1], step):
+                for z in range(0, nb[2], step):
+                    lo = np.array([x, y, z])
+                    self._fill_box(lo, np.minimum(lo + step, nb), int(self._occ.block[0]))
+        self._view = FieldView(self._slot, self._data, self._view.need)
+
+
+def with_field_blocks(field: SafetyField, fn, *args):
+    """Call a compiled reader ``fn(view, *args)`` until it needs no unfilled block; its result.
+
+    A compiled reader of a :class:`~ftastar.world.validity.FieldView` reads 0 at an
+    unfilled block and records it in ``view.need[0]``: fill it and call again.
+    """
+    while True:
+        view = field.view()
+        view.need[0] = -1
+        out = fn(view, *args)
+        if view.need[0] < 0:
+            return out
+        field.fill_blocks(np.array([int(view.need[0])]))
 
 
 def safety_field(world, params: SafetyFieldParams, motion: Motion) -> SafetyField:
     """The unit-amplitude safety field of ``world`` for ``motion``, from the world's cache.
 
     The world keeps the last field it built (``world.caches.safety_field``): a second
-    request with the same parameters and motion costs nothing; another one replaces it
-    (a field is 4 bytes a voxel).  ``params.amplitude`` must be 1: amplitudes are the
-    planners' scale factors, not part of the field.
+    request with the same parameters and motion costs nothing and sees the blocks
+    filled so far; another one replaces it.  ``params.amplitude`` must be 1:
+    amplitudes are the planners' scale factors, not part of the field.
     """
     from dataclasses import replace
 
@@ -263,8 +445,6 @@ def safety_field(world, params: SafetyFieldParams, motion: Motion) -> SafetyFiel
     if isinstance(cached, SafetyField) and cached.params == params and cached.motion == motion:
         return cached
     world.caches.safety_field = None  # free the old one before building the new one
-    values, st = build_safety_field(world, params, motion)
-    f = SafetyField(values, params, motion, st["sigma_eff_m"], st["cutoff_m"], st["build_s"],
-                    {k: v for k, v in st.items() if k not in ("sigma_eff_m", "cutoff_m", "build_s")})
+    f = SafetyField(world, params, motion)
     world.caches.safety_field = f
     return f

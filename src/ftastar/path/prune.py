@@ -23,7 +23,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..world.validity import segment_free, segment_max
+from ..fields.safety import with_field_blocks
+from ..world.store import blocks_of_dense
+from ..world.validity import ZERO_FIELD, dense_field_view, segment_free, segment_max
 
 
 @njit(cache=True)
@@ -71,7 +73,7 @@ def prune_indices(occ, field, use_field, P, tol):
     return keep[:m].copy()
 
 
-def prune_waypoints(world, waypoints_m, field_padded: np.ndarray | None = None, tol: float = 0.02) -> np.ndarray:
+def prune_waypoints(world, waypoints_m, field=None, tol: float = 0.02) -> np.ndarray:
     """Indices of the waypoints that survive redundant-node removal.
 
     Parameters
@@ -79,8 +81,9 @@ def prune_waypoints(world, waypoints_m, field_padded: np.ndarray | None = None, 
     world : World
         Its inflated occupancy (``world.occupancy``) is the collision model.
     waypoints_m : (n, 3) array
-    field_padded : array, optional
-        Unit-amplitude safety field (padded float32); without it only rule 1 applies.
+    field : SafetyField or ndarray, optional
+        Unit-amplitude safety field (a :class:`~ftastar.fields.SafetyField`, filled where
+        the shortcuts pass, or a padded float32 array); without it only rule 1 applies.
     tol : float
         Allowed rise of the profile maximum (unit-amplitude field units).
 
@@ -92,6 +95,10 @@ def prune_waypoints(world, waypoints_m, field_padded: np.ndarray | None = None, 
     P = np.ascontiguousarray(waypoints_m, dtype=np.float64)
     if len(P) <= 2:
         return np.arange(len(P))
-    use = field_padded is not None
-    f = np.ascontiguousarray(field_padded, dtype=np.float32).reshape(-1) if use else np.zeros(1, dtype=np.float32)
-    return prune_indices(world.occupancy, f, use, P, float(tol))
+    if field is None:
+        return prune_indices(world.occupancy, ZERO_FIELD, False, P, float(tol))
+    if isinstance(field, np.ndarray):
+        occ = world.occupancy
+        view = dense_field_view(field) if occ.nblocks == (1, 1, 1) else blocks_of_dense(occ, world.grid, field)
+        return prune_indices(world.occupancy, view, True, P, float(tol))
+    return with_field_blocks(field, lambda view: prune_indices(world.occupancy, view, True, P, float(tol)))

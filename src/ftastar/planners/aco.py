@@ -71,12 +71,11 @@ from numba import njit
 
 from ..path.prune import prune_indices
 from ..search.kernel import move_tables
+from ..world.validity import ZERO_FIELD, free_mask27
 from .base import PlanningProblem, PlanResult
 from .common import MAX_TIME, SEED, BudgetedPlanner, budget_spent, max_iterations, resolve_seed
 from .params import Param, ParamSet
 from .registry import register
-
-_NO_FIELD = np.zeros(1, dtype=np.float32)
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1
@@ -167,7 +166,6 @@ def _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal,
                ph_keys, ph_vals, tau_abs, alpha, beta, heur, q0, backtrack, max_steps, lunit,
                rstate, paths, plen, status, tk, ts, gen0):
     """Walk every ant of one iteration.  Returns the last tabu generation used."""
-    blocked = occ.blocked  # world.validity.Occupancy: the move rule reads its 27-neighbourhoods
     _, ny, nz = occ.shape
     py = ny + 2
     pz = nz + 2
@@ -194,13 +192,10 @@ def _walk_ants(occ, offsets, deltas, boxmask, nbr27, res, start, goal,
             if steps >= max_steps:
                 st = ST_STEPS
                 break
-            free = 0
-            for b in range(27):
-                if blocked[cur + nbr27[b]] == 0:
-                    free |= 1 << b
             ux = cur // pyz
             uy = (cur // pz) % py
             uz = cur % pz
+            free = free_mask27(occ, ux, uy, uz)  # padded coordinates are the store's tiled coordinates
             ex = (ux - gx) * res[0]
             ey = (uy - gy) * res[1]
             ez = (uz - gz) * res[2]
@@ -416,7 +411,7 @@ class _ColonyPlanner(BudgetedPlanner):
         _deposit_successful(ph_keys, ph_vals, paths[:0], plen[:0], status[:0], np.zeros(0), self.q)
         _ht_rehash(np.full(16, -1, np.int64), np.zeros(16), 16)
         two = np.vstack([problem.start_m, problem.start_m])
-        prune_indices(occ, _NO_FIELD, False, two, 0.0)
+        prune_indices(occ, ZERO_FIELD, False, two, 0.0)
 
         seed = resolve_seed(problem, self.seed)
         rng = np.random.default_rng(seed)
@@ -525,7 +520,7 @@ class _ColonyPlanner(BudgetedPlanner):
             pts = np.vstack([problem.start_m, problem.goal_m])
         if self.enhanced and self.prune:
             # line-of-sight pruning: the one of path.prune, without the field rule
-            keep = prune_indices(problem.world.occupancy, _NO_FIELD, False, np.ascontiguousarray(pts), 0.0)
+            keep = prune_indices(problem.world.occupancy, ZERO_FIELD, False, np.ascontiguousarray(pts), 0.0)
             pts = pts[keep]
         return pts
 

@@ -37,9 +37,18 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
     g = world.grid.world_to_voxel(problem.goal_m[None])[0]
     out = space.search(s, g, cost, max_expansions=max_expansions)
     stats = dict(stats or {})
-    stats.update(grid_cost=out.cost, connectivity=connectivity)
+    stats.update(grid_cost=out.cost, connectivity=connectivity, search_blocks=out.blocks_touched,
+                 search_state_bytes=out.state_bytes, field_fill_s=out.field_fill_s)
     if out.status != "found":
-        msg = "no path: the goal is unreachable from the start" if out.status == "no_path" else "expansion limit reached"
+        if out.status == "no_path":
+            msg = "no path: the goal is unreachable from the start"
+        elif out.limit_reason == "memory":
+            budget = world.caches.max_state_bytes or 0
+            msg = (f"memory limit: the search stopped after {out.expanded:,} expansions with "
+                   f"{out.state_bytes / 1e6:.1f} MB of search state in {out.blocks_touched:,} blocks "
+                   f"(budget {budget / 1e6:.1f} MB; raise --max-memory)")
+        else:
+            msg = "expansion limit reached"
         return PlanResult(name, out.status, expanded_nodes=out.expanded, search_time_s=out.search_time_s,
                           total_time_s=time.perf_counter() - t_start, stats=stats, message=msg)
     wp = voxel_path_to_waypoints(problem, out.voxels)

@@ -7,7 +7,7 @@ import time
 import numpy as np
 
 from ..errors import InputError
-from ..world.grid import VoxelGrid
+from ..world.store import free_voxel_count
 from .base import PlanningProblem, PlanResult
 from .params import SEED, Configurable, Param
 
@@ -36,7 +36,7 @@ def resolve_seed(problem: PlanningProblem, seed: int | None) -> int:
 def free_fraction(world) -> float:
     """Fraction of the world's voxels that are free in the inflated grid (cached by the world)."""
     if world.caches.free_fraction is None:
-        world.caches.free_fraction = float(1.0 - VoxelGrid.interior(world.blocked).mean())
+        world.caches.free_fraction = free_voxel_count(world.occupancy) / world.grid.n_voxels
     return world.caches.free_fraction
 
 

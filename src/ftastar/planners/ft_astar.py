@@ -124,7 +124,7 @@ class FTAStarPlanner(Configurable):
         w = self.schedule
         scaled = replace(w, alpha_0=w.alpha_0 * A, alpha_i=w.alpha_i * A)  # alpha multiplies E = A * E_unit
         params = scaled.kernel_params(self.w_pot * A, self.w_dist, d_max, float(f.at(problem.world, problem.goal_m)[0]))
-        cost = CostModel(mode=COST_PAPER, node_cost=f.values, params=params)
+        cost = CostModel(mode=COST_PAPER, node_cost=f, params=params)
         stats = field_stats(f) | {"weights": asdict(self.schedule), "w_pot": self.w_pot, "w_dist": self.w_dist,
                                   "amplitude": A}
         return grid_search(problem, cost, name or self.name, self.max_expansions, t_start=t0, stats=stats)
@@ -154,7 +154,7 @@ class FTAStarRiskPlanner(Configurable):
         t_call = time.perf_counter()
         f = problem_field(problem, self.field_params)
         t0 = t_call - (f.build_s - (time.perf_counter() - t_call))
-        cost = CostModel(mode=COST_RISK, node_cost=f.values, params=np.array([self.lam]), heuristic=HEUR_OCTILE,
+        cost = CostModel(mode=COST_RISK, node_cost=f, params=np.array([self.lam]), heuristic=HEUR_OCTILE,
                          heuristic_weight=self.heuristic_weight)
         stats = field_stats(f) | {"lam": self.lam, "heuristic_weight": self.heuristic_weight}
         return grid_search(problem, cost, name or self.name, self.max_expansions, t_start=t0, stats=stats)

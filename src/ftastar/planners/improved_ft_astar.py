@@ -104,7 +104,7 @@ class ImprovedFTAStarPlanner(Configurable):
                    mode: str) -> PlanResult:
         base = searcher.search(problem, self.name)
         t0 = time.perf_counter() - base.total_time_s
-        field = problem_field(problem, searcher.field_params).values  # the cached field the search used
+        field = problem_field(problem, searcher.field_params)  # the cached field the search used
         stats = dict(base.stats)
         stats["search_used"] = mode
         if not base.found:

@@ -76,13 +76,13 @@ def available_planners() -> list[str]:
 # OMPL calls these from Python once per check: they take the occupancy's fields (``*world.occupancy``),
 # which numba types in C, and rebuild the Occupancy inside (a NamedTuple argument costs ~3 us per call).
 @njit(cache=True)
-def _state_free(blocked, shape, origin, res, x, y, z):
-    return _point_free(Occupancy(blocked, shape, origin, res), x, y, z)
+def _state_free(slot, data, shape, origin, res, block, nblocks, x, y, z):
+    return _point_free(Occupancy(slot, data, shape, origin, res, block, nblocks), x, y, z)
 
 
 @njit(cache=True)
-def _motion_free(blocked, shape, origin, res, ax, ay, az, bx, by, bz):
-    occ = Occupancy(blocked, shape, origin, res)
+def _motion_free(slot, data, shape, origin, res, block, nblocks, ax, ay, az, bx, by, bz):
+    occ = Occupancy(slot, data, shape, origin, res, block, nblocks)
     p = np.empty(3)
     q = np.empty(3)
     p[0] = ax

@@ -353,12 +353,13 @@ def _warmup():
     head = np.full(1, -1, np.int64)
     dims = np.ones(3, np.int64)
     nxt = i64()
+    warm_occ = Occupancy(np.zeros(1, np.int32), blocked, (1, 1, 1), z, one, (3, 3, 3), (1, 1, 1))
     for star in (False, True):
         _rebuild_buckets(nodes, 1, head, nxt, z, 1.0, dims)
         ist = np.array([1, 0, -1, 0, -1, 0], dtype=np.int64)
         child = np.full(cap, -1, np.int64)
         _rrt_chunk(nodes, np.full(cap, -1, np.int64), f64(), child, np.full(cap, -1, np.int64), head, nxt, z, 1.0, dims,
-                   Occupancy(blocked, (1, 1, 1), z, one), z, one, np.full(3, 0.5), np.full((2, 4), 0.25), 0, star, 0.1, 0.0,
+                   warm_occ, z, one, np.full(3, 0.5), np.full((2, 4), 0.25), 0, star, 0.1, 0.0,
                    1.0, 1.0, i64(), f64(), ist, np.array([np.inf]), i64(), f64(), i64(), f64(), f64(), i64(), i64())
     _WARM["done"] = True
 

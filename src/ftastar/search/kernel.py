@@ -1,4 +1,4 @@
-"""The A* kernel: numba-compiled, flat padded arrays, lazy binary heap.
+"""The A* kernel: numba-compiled, over the block store, lazy binary heap.
 
 One loop serves every grid planner; what varies is the *cost model* (how an
 edge adds to G) and the *heuristic* (how H is formed), chosen by integer codes
@@ -15,9 +15,20 @@ voxel of the bounding box of its two end voxels is free.  The kernel reads the
 27-neighbourhood of the expanded voxel once into a bit mask; legality of each
 move is then a single mask test.
 
-Buffers (g, stamp, parent) are allocated once per grid and reused; a query
-increments a generation counter instead of clearing 64 M cells:
-``stamp == 2*gen`` means "opened in this query", ``2*gen + 1`` "closed".
+The world is read through the block store (:mod:`ftastar.world.store`): a node is
+``block id * BV + index in the block``; occupancy, field and search state (g,
+stamp, parent) live in per-block slots.  A search slot is allocated the first
+time the search reaches a block (its stamps zeroed, 4096 cells for a 16^3
+block); a query increments a generation counter instead of clearing them:
+``stamp == 2*gen`` means "opened in this query", ``2*gen + 1`` "closed".  A node
+whose 27-neighbourhood stays inside its block (most of them) reads its
+neighbours at fixed offsets; one on a block face looks every neighbour up.
+Before a node on a block face is expanded, every block of its neighbourhood
+must have a search slot and, for a field cost, a filled field block: when one is
+missing the kernel returns ``ST_NEED_FIELD`` (the block in ``need[0]``) or
+``ST_NEED_SLOTS`` (no free slot), the driver fills or grows, and the query
+resumes exactly where it stopped (nothing was popped).  The dense world is the
+one-block case.
 
 A query runs in calls of at most ``chunk`` expansions, its heap and counters kept
 in arrays between them, so that the Python driver (:mod:`.space`) can let a
@@ -31,6 +42,8 @@ from __future__ import annotations
 
 import numpy as np
 from numba import njit
+
+from ..world import validity as V
 
 COST_DISTANCE = 0
 COST_RISK = 1
@@ -172,32 +185,95 @@ def _grow(a, n):
 
 
 #: Return status of one :func:`astar_kernel` call.
-ST_FOUND, ST_NO_PATH, ST_LIMIT, ST_MORE = 1, 0, -1, 2
+ST_FOUND, ST_NO_PATH, ST_LIMIT, ST_MORE, ST_NEED_FIELD, ST_NEED_SLOTS = 1, 0, -1, 2, 3, 4
 
 #: Layout of the int64 search-state vector kept between the calls of one query.
 S_SIZE, S_EXPANDED, S_STARTED = 0, 1, 2
 N_STATE = 3
 
+#: Layout of the int64 slot-allocation vector: slots in use, slots allocated.
+A_USED, A_CAP = 0, 1
+
+
+@njit(cache=True)
+def alloc_slot(sslot, alloc, stamp, bv, b):
+    """Give block ``b`` a search slot (stamps zeroed); False if none is free."""
+    if sslot[b] >= 0:
+        return True
+    n = alloc[A_USED]
+    if n >= alloc[A_CAP]:
+        return False
+    sslot[b] = n
+    alloc[A_USED] = n + 1
+    base = np.int64(n) * bv
+    for c in range(bv):
+        stamp[base + c] = 0
+    return True
+
+
+@njit(cache=True, inline="always")
+def _tiled_coords(occ, node, bv):
+    """Tiled coordinates and block of a node id (block * BV + local index)."""
+    bx_, by_, bz_ = occ.block
+    _, nby, nbz = occ.nblocks
+    b = node // bv
+    loc = node - b * bv
+    bz = b % nbz
+    by = (b // nbz) % nby
+    bx = b // (nbz * nby)
+    lz = loc % bz_
+    ly = (loc // bz_) % by_
+    lx = loc // (bz_ * by_)
+    return bx * bx_ + lx, by * by_ + ly, bz * bz_ + lz, b, loc, lx, ly, lz
+
+
+@njit(cache=True)
+def neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, tx, ty, tz):
+    """Make sure every block of the 27-neighbourhood of tiled (tx, ty, tz) can be searched.
+
+    Allocates missing search slots; returns 0 when ready, ``ST_NEED_SLOTS`` when no
+    slot is free, or ``ST_NEED_FIELD`` with the unfilled field block in ``fld.need[0]``.
+    Only voxels inside the grid count (the others are blocked and never opened).
+    """
+    nx, ny, nz = occ.shape
+    bx_, by_, bz_ = occ.block
+    bv = bx_ * by_ * bz_
+    for ax in range(-1, 2, 2):
+        x = min(max(tx + ax, 1), nx)
+        for ay in range(-1, 2, 2):
+            y = min(max(ty + ay, 1), ny)
+            for az in range(-1, 2, 2):
+                z = min(max(tz + az, 1), nz)
+                b, _ = V.block_of(occ, x, y, z)
+                if sslot[b] < 0 and not alloc_slot(sslot, alloc, stamp, bv, b):
+                    return ST_NEED_SLOTS
+                if use_field and fld.slot[b] == V.FIELD_UNFILLED:
+                    fld.need[0] = b
+                    return ST_NEED_FIELD
+    return 0
+
 
 @njit(cache=True)
 def astar_kernel(
-    occ,  # world.validity.Occupancy: flat padded occupancy (1 = blocked) and its shape
+    occ,  # world.validity.Occupancy: the block store's occupancy
+    fld,  # world.validity.FieldView: the node cost field in the same blocks (unused by COST_DISTANCE)
     start,
-    goal,  # flat padded indices
-    offsets,
-    deltas,
-    lengths,
-    boxmask,
-    nbr27,
+    goal,  # node ids (block * BV + local index)
+    deltas,  # int64[m, 3] voxel steps
+    lengths,  # float64[m] step lengths, metres
+    boxmask,  # int64[m] bits of the 27-neighbourhood that must be free
+    loff27,  # int64[27] in-block offsets of the 27-neighbourhood
+    loffm,  # int64[m] in-block offset of each move
     oc,  # octile_constants(res)
     cost_mode,
-    node_cost,  # float32[:] flat padded field (size 1 if unused)
     params,  # float64[:]
     heur_mode,
     heur_weight,
+    sslot,  # int32[n_blocks] search slot of each block (-1: none)
+    alloc,  # int64[2]: slots used, slots allocated
     g,
     stamp,
-    parent,  # reusable buffers (float64, uint32, uint8)
+    parent,  # per-slot search state (float64, uint32, uint8)
     gen,  # query generation (>= 1)
     heap_k,
     heap_n,  # reusable heap storage: key (f - TIE*g), node
@@ -208,39 +284,39 @@ def astar_kernel(
     """Run (a part of) one A* query.  Returns (status, goal_cost, heap_k, heap_n).
 
     status: ``ST_FOUND`` (1), ``ST_NO_PATH`` (0, open list exhausted), ``ST_LIMIT``
-    (-1, expansion limit reached) or ``ST_MORE`` (2): ``chunk`` expansions done,
-    call again with the same arguments (and the returned heap) to continue.  The
-    query's whole state lives in the arguments -- g, stamp, parent, the heap and
-    ``state`` -- so the caller can check for signals between calls and a query
-    that is abandoned leaves nothing inconsistent (the next one takes a new
+    (-1, expansion limit reached), ``ST_MORE`` (2): ``chunk`` expansions done, call
+    again with the same arguments (and the returned heap) to continue;
+    ``ST_NEED_FIELD`` (3) / ``ST_NEED_SLOTS`` (4): the next node's neighbourhood
+    needs a field block (``fld.need[0]``) or a search slot; fill or grow, then call
+    again.  The query's whole state lives in the arguments -- g, stamp, parent, the
+    heap and ``state`` -- so the caller can check for signals between calls and a
+    query that is abandoned leaves nothing inconsistent (the next one takes a new
     generation).  Splitting a query into calls does not change its result.
 
     A node is expanded once (closed nodes are never reopened); duplicates left in
     the lazy heap by a cheaper re-push are skipped when popped, as their node is
     closed by then (the cheaper entry has the smaller key, h being a function of
-    the node alone).
+    the node alone).  The start node's neighbourhood must be ready
+    (:func:`neighbourhood_ready`) before the first call.
     """
-    blocked = occ.blocked
-    _, ny, nz = occ.shape
-    py = ny + 2
-    pz = nz + 2
+    bx_, by_, bz_ = occ.block
+    bv = np.int64(bx_ * by_ * bz_)
     res = occ.resolution
     open_s = np.uint32(2 * gen)
     closed_s = np.uint32(2 * gen + 1)
-    n_moves = offsets.shape[0]
+    n_moves = deltas.shape[0]
     use_field = cost_mode != COST_DISTANCE
-    pyz = py * pz
-    gz_ = goal % pz
-    gy_ = (goal // pz) % py
-    gx_ = goal // pyz
+    gx_, gy_, gz_, _, _, _, _, _ = _tiled_coords(occ, goal, bv)
+    all27 = (1 << 27) - 1
 
     if state[S_STARTED] == 0:
-        g[start] = 0.0
-        stamp[start] = open_s
-        parent[start] = 255
-        e0 = node_cost[start] if use_field else 0.0
-        heap_k[0] = heur_weight * _heuristic(start // pyz, (start // pz) % py, start % pz, gx_, gy_, gz_, res, oc,
-                                             heur_mode, cost_mode, params, e0)
+        sx, sy, sz, sb, sl, _, _, _ = _tiled_coords(occ, start, bv)
+        si = np.int64(sslot[sb]) * bv + sl
+        g[si] = 0.0
+        stamp[si] = open_s
+        parent[si] = 255
+        e0 = V.field_at_block(fld, bv, sb, sl) if use_field else 0.0
+        heap_k[0] = heur_weight * _heuristic(sx, sy, sz, gx_, gy_, gz_, res, oc, heur_mode, cost_mode, params, e0)
         heap_n[0] = start
         state[S_SIZE] = 1
         state[S_EXPANDED] = 0
@@ -256,6 +332,19 @@ def astar_kernel(
             state[S_EXPANDED] = expanded
             return ST_MORE, 0.0, heap_k, heap_n
         u = heap_n[0]
+        ux, uy, uz, ub, ul, lx, ly, lz = _tiled_coords(occ, u, bv)
+        us = np.int64(sslot[ub]) * bv
+        ui = us + ul
+        closed = stamp[ui] == closed_s
+        ob = occ.slot[ub]
+        fast = (0 < lx < bx_ - 1 and 0 < ly < by_ - 1 and 0 < lz < bz_ - 1
+                and (ob >= 0 or ob == V.EMPTY))
+        if not closed and not fast:
+            st = neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, ux, uy, uz)
+            if st != 0:
+                state[S_SIZE] = size
+                state[S_EXPANDED] = expanded
+                return st, 0.0, heap_k, heap_n
         size -= 1
         if size > 0:  # move the last entry to the root and sift it down
             lk = heap_k[size]
@@ -275,10 +364,10 @@ def astar_kernel(
                     break
             heap_k[i] = lk
             heap_n[i] = ln
-        if stamp[u] == closed_s:
+        if closed:
             continue
-        stamp[u] = closed_s
-        gu = g[u]
+        stamp[ui] = closed_s
+        gu = g[ui]
         expanded += 1
         if u == goal:
             state[S_SIZE] = size
@@ -288,41 +377,54 @@ def astar_kernel(
             state[S_SIZE] = size
             state[S_EXPANDED] = expanded
             return ST_LIMIT, gu, heap_k, heap_n
-        ux = u // pyz
-        uy = (u // pz) % py
-        uz = u % pz
-        free = 0
-        for b in range(27):
-            if blocked[u + nbr27[b]] == 0:
-                free |= 1 << b
-        eu = node_cost[u] if use_field else 0.0
+        if fast:
+            if ob == V.EMPTY:
+                free = all27
+            else:
+                base = np.int64(ob) * bv + ul
+                free = 0
+                for b in range(27):
+                    if occ.data[base + loff27[b]] == 0:
+                        free |= 1 << b
+        else:
+            free = V.free_mask27(occ, ux, uy, uz)
+        eu = V.field_at_block(fld, bv, ub, ul) if use_field else 0.0
         for m in range(n_moves):
             bm = boxmask[m]
             if (free & bm) != bm:
                 continue
-            v = u + offsets[m]
-            sv = stamp[v]
+            vx = ux + deltas[m, 0]
+            vy = uy + deltas[m, 1]
+            vz = uz + deltas[m, 2]
+            if fast:
+                vb = ub
+                vl = ul + loffm[m]
+                vi = us + vl
+            else:
+                vb, vl = V.block_of(occ, vx, vy, vz)
+                vi = np.int64(sslot[vb]) * bv + vl
+            sv = stamp[vi]
             if sv == closed_s:
                 continue
+            ev = V.field_at_block(fld, bv, vb, vl) if use_field else 0.0
             if cost_mode == COST_DISTANCE:
                 ng = gu + lengths[m]
             elif cost_mode == COST_RISK:
-                ng = gu + lengths[m] * (1.0 + lam * 0.5 * (eu + node_cost[v]))
+                ng = gu + lengths[m] * (1.0 + lam * 0.5 * (eu + ev))
             else:
-                ng = gu + params[P_W_POT] * node_cost[v] + params[P_W_DIST] * lengths[m]
-            if sv != open_s or ng < g[v]:
-                g[v] = ng
-                stamp[v] = open_s
-                parent[v] = m
-                ev = node_cost[v] if use_field else 0.0
-                hv = heur_weight * _heuristic(ux + deltas[m, 0], uy + deltas[m, 1], uz + deltas[m, 2], gx_, gy_, gz_,
-                                              res, oc, heur_mode, cost_mode, params, ev)
+                ng = gu + params[P_W_POT] * ev + params[P_W_DIST] * lengths[m]
+            if sv != open_s or ng < g[vi]:
+                g[vi] = ng
+                stamp[vi] = open_s
+                parent[vi] = m
+                hv = heur_weight * _heuristic(vx, vy, vz, gx_, gy_, gz_, res, oc, heur_mode, cost_mode, params, ev)
                 kv = ng + hv - TIE * ng
                 if size == heap_k.shape[0]:
                     heap_k = _grow(heap_k, 2 * size)
                     heap_n = _grow(heap_n, 2 * size)
                 i = size  # sift up
                 size += 1
+                v = vb * bv + vl
                 while i > 0:
                     p = (i - 1) >> 1
                     if kv < heap_k[p]:
@@ -339,17 +441,25 @@ def astar_kernel(
 
 
 @njit(cache=True)
-def reconstruct(parent, offsets, start, goal, max_len):
-    """Flat indices from start to goal by walking parent moves back from goal."""
-    out = np.empty(max_len + 1, dtype=np.int64)
+def reconstruct(occ, sslot, parent, deltas, start, goal, max_len):
+    """Tiled coordinates (rows) from start to goal, walking the parent moves back from goal."""
+    bx_, by_, bz_ = occ.block
+    bv = np.int64(bx_ * by_ * bz_)
+    out = np.empty((max_len + 1, 3), dtype=np.int64)
+    x, y, z, b, loc, _, _, _ = _tiled_coords(occ, goal, bv)
     n = 0
     v = goal
-    out[0] = v
-    n = 1
-    while v != start:
-        v = v - offsets[parent[v]]
-        out[n] = v
+    while True:
+        out[n, 0] = x
+        out[n, 1] = y
+        out[n, 2] = z
         n += 1
-        if n > max_len:
+        if v == start or n > max_len:
             break
+        m = parent[np.int64(sslot[b]) * bv + loc]
+        x -= deltas[m, 0]
+        y -= deltas[m, 1]
+        z -= deltas[m, 2]
+        b, loc = V.block_of(occ, x, y, z)
+        v = b * bv + loc
     return out[:n][::-1].copy()

@@ -8,17 +8,27 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
 from ..world import validity as V
 from ..world.grid import VoxelGrid
+from ..world.store import blocks_of_dense
 from . import kernel as K
 from .interrupt import deferred_signals
 
 #: Expansions per compiled call; between calls Python handles pending signals (Ctrl-C).
 #: About 10-30 ms of search: the call overhead is invisible, the interrupt latency short.
 CHUNK_EXPANSIONS = 1 << 16
+
+
+class FieldSource(Protocol):
+    """A node-cost field in the world's blocks that fills itself on demand (``fields.SafetyField``)."""
+
+    def view(self) -> V.FieldView: ...
+
+    def fill_blocks(self, block_ids) -> None: ...
 
 
 @dataclass
@@ -29,9 +39,10 @@ class CostModel:
     ----------
     mode : int
         ``COST_DISTANCE``, ``COST_RISK`` or ``COST_PAPER``.
-    node_cost : ndarray or None
-        Padded float32 per-voxel field E (dimensionless); required unless
-        ``mode == COST_DISTANCE``.
+    node_cost : FieldSource, ndarray or None
+        Per-voxel field E (dimensionless) in the world's blocks (a
+        :class:`~ftastar.fields.SafetyField`), or a padded float32 array (a dense
+        field, converted to the world's blocks); required unless ``mode == COST_DISTANCE``.
     params : ndarray
         Mode parameters (``COST_RISK``: ``[lam]``; ``COST_PAPER``: 12 values, see
         :func:`ftastar.fields.weights.paper_cost_params`).
@@ -43,7 +54,7 @@ class CostModel:
     """
 
     mode: int = K.COST_DISTANCE
-    node_cost: np.ndarray | None = None
+    node_cost: Any = None
     params: np.ndarray = field(default_factory=lambda: np.zeros(1))
     heuristic: int = K.HEUR_OCTILE
     heuristic_weight: float = 1.0
@@ -51,65 +62,139 @@ class CostModel:
 
 @dataclass
 class SearchOutcome:
-    """Result of one grid query (voxel level; planners turn it into a PlanResult)."""
+    """Result of one grid query (voxel level; planners turn it into a PlanResult).
 
-    status: str  # "found" | "no_path" | "limit"
+    ``status`` is ``"found"``, ``"no_path"`` or ``"limit"``; ``limit_reason`` says which
+    limit (``"expansions"`` or ``"memory"``) stopped a ``"limit"`` search.
+    """
+
+    status: str
     cost: float
     expanded: int
     voxels: np.ndarray  # (n, 3) int64 voxel indices start..goal (empty if not found)
     search_time_s: float
+    limit_reason: str = ""
+    blocks_touched: int = 0
+    state_bytes: int = 0
+    field_fill_s: float = 0.0
+
+
+class _DenseField:
+    """A padded float32 array as a :class:`FieldSource` of a world's blocks (every block filled)."""
+
+    def __init__(self, occ: V.Occupancy, grid: VoxelGrid, padded: np.ndarray):
+        if padded.shape != grid.padded_shape:
+            raise ValueError("this cost model needs a padded float32 node_cost field of the grid's padded shape")
+        self._view = blocks_of_dense(occ, grid, np.asarray(padded, dtype=np.float32))
+
+    def view(self) -> V.FieldView:
+        return self._view
+
+    def fill_blocks(self, block_ids) -> None:  # pragma: no cover - every block is filled
+        raise AssertionError("a dense field has every block")
+
+
+#: Bytes of search state per voxel of a search slot (g float64, stamp uint32, parent uint8).
+STATE_BYTES_PER_VOXEL = 13
 
 
 class GridSearchSpace:
-    """Reusable A* over a padded occupancy grid.
+    """Reusable A* over a world's block-stored occupancy.
+
+    Search state (g, stamp, parent) lives in per-block slots, allocated the first
+    time a search reaches a block and kept for the next query (whose generation
+    stamp makes them unvisited at no cost); memory follows the blocks searches touch.
 
     Parameters
     ----------
     grid : VoxelGrid
-    blocked_padded : ndarray, uint8, shape ``grid.padded_shape``
-        1 = blocked; the padding layer must be blocked.
+    occupancy : Occupancy or ndarray
+        The world's :class:`~ftastar.world.validity.Occupancy` (sparse or dense layout),
+        or a padded uint8 array (1 = blocked, the padding layer blocked) taken as the
+        dense layout.
     connectivity : {26, 18, 6}
-    occupancy : Occupancy, optional
-        The world's :class:`~ftastar.world.validity.Occupancy` of ``blocked_padded``
-        (built here if not given).
+    max_state_bytes : int, optional
+        Budget for the search state; a query that would pass it stops with status
+        ``"limit"`` and ``limit_reason == "memory"`` (default: no budget).
     """
 
-    def __init__(self, grid: VoxelGrid, blocked_padded: np.ndarray, connectivity: int = 26,
-                 occupancy: V.Occupancy | None = None):
-        if blocked_padded.shape != grid.padded_shape or blocked_padded.dtype != np.uint8:
-            raise ValueError("blocked_padded must be uint8 with the grid's padded shape")
+    def __init__(self, grid: VoxelGrid, occupancy: V.Occupancy | np.ndarray, connectivity: int = 26,
+                 max_state_bytes: int | None = None):
+        if isinstance(occupancy, np.ndarray):
+            occupancy = V.make_occupancy(grid, occupancy)
         self.grid = grid
-        self.blocked = blocked_padded
-        self.occupancy = occupancy if occupancy is not None else V.make_occupancy(grid, blocked_padded)
-        self._flat = self.occupancy.blocked
+        self.occupancy = occupancy
         self.connectivity = connectivity
-        self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27 = K.move_tables(
-            grid.padded_shape, grid.resolution, connectivity
-        )
-        self._g: np.ndarray | None = None
-        self._stamp: np.ndarray | None = None
-        self._parent: np.ndarray | None = None
+        self.max_state_bytes = max_state_bytes
+        _, self.deltas, self.lengths, self.boxmask, self.loff27 = K.move_tables(
+            occupancy.block, grid.resolution, connectivity)
+        self.loffm, _, _, _, _ = K.move_tables(occupancy.block, grid.resolution, connectivity)
+        self.block_voxels = int(np.prod(occupancy.block))
+        n_blocks = int(np.prod(occupancy.nblocks))
+        self._sslot = np.full(n_blocks, -1, dtype=np.int32)
+        self._alloc = np.zeros(2, dtype=np.int64)
+        self._g = np.empty(0, dtype=np.float64)
+        self._stamp = np.empty(0, dtype=np.uint32)
+        self._parent = np.empty(0, dtype=np.uint8)
         self._gen = 0
         self._heap = (np.empty(1 << 16), np.empty(1 << 16, dtype=np.int64))
         self._octile = K.octile_constants(grid.resolution)
-        self._dummy = np.zeros(1, dtype=np.float32)
+        self._no_field = V.FieldView(np.full(1, V.FIELD_ZERO, dtype=np.int32), np.zeros(1, dtype=np.float32),
+                                     np.full(1, -1, dtype=np.int64))
 
-    # buffers are allocated lazily so that worlds that are never searched stay small
-    def _buffers(self):
-        if self._g is None:
-            n = self.grid.n_padded
-            self._g = np.empty(n, dtype=np.float64)
-            self._stamp = np.zeros(n, dtype=np.uint32)
-            self._parent = np.empty(n, dtype=np.uint8)
+    # ------------------------------------------------------------- state slots
+    @property
+    def state_bytes(self) -> int:
+        """Bytes of search state allocated (slots x block voxels x 13)."""
+        return int(self._alloc[K.A_CAP]) * self.block_voxels * STATE_BYTES_PER_VOXEL + self._sslot.nbytes
+
+    def _grow(self) -> bool:
+        """Double the slot capacity within the budget; False if the budget is spent."""
+        cap = int(self._alloc[K.A_CAP])
+        n_blocks = len(self._sslot)
+        new = min(max(2 * cap, 1 if self.block_voxels > 4096 else 64), n_blocks)
+        if self.max_state_bytes is not None:
+            afford = (self.max_state_bytes - self._sslot.nbytes) // (self.block_voxels * STATE_BYTES_PER_VOXEL)
+            new = min(new, int(afford))
+        if new <= cap:
+            return False
+        nv = new * self.block_voxels
+        used = int(self._alloc[K.A_USED]) * self.block_voxels
+        for name, dt in (("_g", np.float64), ("_stamp", np.uint32), ("_parent", np.uint8)):
+            old = getattr(self, name)
+            arr = np.empty(nv, dtype=dt)
+            arr[:used] = old[:used]
+            setattr(self, name, arr)
+        self._alloc[K.A_CAP] = new
+        return True
+
+    def _next_generation(self) -> None:
         self._gen += 1
         if 2 * self._gen + 1 >= 2**32:
             self._stamp[:] = 0
             self._gen = 1
-        return self._g, self._stamp, self._parent
+
+    def reset(self) -> None:
+        """Release every search slot (the next query starts with none)."""
+        self._sslot[:] = -1
+        self._alloc[:] = 0
+        self._g = np.empty(0, dtype=np.float64)
+        self._stamp = np.empty(0, dtype=np.uint32)
+        self._parent = np.empty(0, dtype=np.uint8)
+
+    # ------------------------------------------------------------- queries
+    def node_id(self, ijk) -> int:
+        """The kernel's node id of voxel ``ijk``."""
+        t = np.asarray(ijk, dtype=np.int64).reshape(3) + 1
+        e = np.asarray(self.occupancy.block, dtype=np.int64)
+        nb = self.occupancy.nblocks
+        b = int(np.ravel_multi_index(tuple(t // e), nb))
+        loc = int(np.ravel_multi_index(tuple(t % e), tuple(int(v) for v in e)))
+        return b * self.block_voxels + loc
 
     def is_free_voxel(self, ijk) -> np.ndarray:
-        idx = self.grid.padded_flat_index(ijk)
-        return self._flat[idx] == 0
+        v = np.atleast_2d(np.asarray(ijk, dtype=np.int64))
+        return np.array([not V.voxel_blocked(self.occupancy, int(a), int(b), int(c)) for a, b, c in v])
 
     def search(
         self,
@@ -120,41 +205,73 @@ class GridSearchSpace:
     ) -> SearchOutcome:
         """One A* query between two free voxels."""
         cost = cost or CostModel()
-        s = int(self.grid.padded_flat_index(start_ijk)[0])
-        gl = int(self.grid.padded_flat_index(goal_ijk)[0])
-        g, stamp, parent = self._buffers()
+        occ = self.occupancy
+        s = self.node_id(start_ijk)
+        gl = self.node_id(goal_ijk)
+        self._next_generation()
+        source: Any = None
         if cost.mode != K.COST_DISTANCE:
-            if cost.node_cost is None or cost.node_cost.shape != self.grid.padded_shape:
-                raise ValueError("this cost model needs a padded float32 node_cost field")
-            field = cost.node_cost.reshape(-1)
+            if cost.node_cost is None:
+                raise ValueError("this cost model needs a node_cost field")
+            source = cost.node_cost
+            if isinstance(source, np.ndarray):
+                source = _DenseField(occ, self.grid, source)
+            fld = source.view()
         else:
-            field = self._dummy
+            fld = self._no_field
         limit = np.int64(max_expansions if max_expansions else np.iinfo(np.int64).max)
         params = np.asarray(cost.params, dtype=np.float64)
         state = np.zeros(K.N_STATE, dtype=np.int64)
+        use_field = cost.mode != K.COST_DISTANCE
         t0 = time.perf_counter()
+        fill_s = 0.0
+        reason = ""
+        st_xyz = np.asarray(start_ijk, dtype=np.int64).reshape(3) + 1
+        ready = False  # the start's neighbourhood must be ready before the first kernel call
+        goal_cost = np.inf
         while True:
-            # one chunk of expansions with signals held back; a pending Ctrl-C is delivered between chunks
-            # (KeyboardInterrupt), and the query's state (this generation's buffers, heap, counters) is
-            # simply abandoned: the next query takes a new generation
-            with deferred_signals():
-                status, goal_cost, hk, hn = K.astar_kernel(
-                    self.occupancy, s, gl, self.offsets, self.deltas, self.lengths, self.boxmask, self.nbr27,
-                    self._octile, int(cost.mode), field, params, int(cost.heuristic), float(cost.heuristic_weight),
-                    g, stamp, parent, self._gen, *self._heap, state, limit, CHUNK_EXPANSIONS,
-                )
-            self._heap = (hk, hn)
-            if status != K.ST_MORE:
-                break
+            if not ready:
+                status = K.neighbourhood_ready(occ, fld, use_field, self._sslot, self._alloc, self._stamp, *st_xyz)
+                if status == 0:
+                    ready = True
+                    continue
+            else:
+                # one chunk of expansions with signals held back; a pending Ctrl-C is delivered between chunks
+                # (KeyboardInterrupt), and the query's state (this generation's slots, heap, counters) is
+                # simply abandoned: the next query takes a new generation
+                with deferred_signals():
+                    status, goal_cost, hk, hn = K.astar_kernel(
+                        occ, fld, s, gl, self.deltas, self.lengths, self.boxmask, self.loff27, self.loffm,
+                        self._octile, int(cost.mode), params, int(cost.heuristic), float(cost.heuristic_weight),
+                        self._sslot, self._alloc, self._g, self._stamp, self._parent, self._gen, *self._heap,
+                        state, limit, CHUNK_EXPANSIONS,
+                    )
+                self._heap = (hk, hn)
+                if status == K.ST_MORE:
+                    continue
+                if status in (K.ST_FOUND, K.ST_NO_PATH, K.ST_LIMIT):
+                    reason = "expansions" if status == K.ST_LIMIT else ""
+                    break
+            if status == K.ST_NEED_SLOTS:
+                if not self._grow():
+                    status, reason = K.ST_LIMIT, "memory"
+                    break
+            elif status == K.ST_NEED_FIELD:
+                tf = time.perf_counter()
+                source.fill_blocks(np.array([int(fld.need[0])]))
+                fld.need[0] = -1
+                fill_s += time.perf_counter() - tf
+                fld = source.view()
         expanded = int(state[K.S_EXPANDED])
-        if status == 1:
-            flat = K.reconstruct(parent, self.offsets, s, gl, int(expanded) + 1)
-            voxels = self.grid.padded_flat_to_voxel(flat)
+        if status == K.ST_FOUND:
+            tiled = K.reconstruct(occ, self._sslot, self._parent, self.deltas, s, gl, int(expanded) + 1)
+            voxels = tiled - 1
         else:
             voxels = np.empty((0, 3), dtype=np.int64)
         dt = time.perf_counter() - t0
-        name = {1: "found", 0: "no_path", -1: "limit"}[int(status)]
-        return SearchOutcome(name, float(goal_cost) if status == 1 else float("inf"), int(expanded), voxels, dt)
+        name = {K.ST_FOUND: "found", K.ST_NO_PATH: "no_path", K.ST_LIMIT: "limit"}[int(status)]
+        return SearchOutcome(name, float(goal_cost) if status == K.ST_FOUND else float("inf"), int(expanded),
+                             voxels, dt, reason, int(self._alloc[K.A_USED]), self.state_bytes, fill_s)
 
     # ------------------------------------------------------------- validity
     def segment_free(self, p_m, q_m) -> bool:
@@ -174,11 +291,13 @@ def space_for(world, connectivity: int = 26) -> GridSearchSpace:
     """The (cached) :class:`GridSearchSpace` over a world's inflated occupancy.
 
     Cached on the world per connectivity (``world.caches.search_spaces``;
-    ``world.caches.clear()`` releases the search buffers).
+    ``world.caches.clear()`` releases the search state).  The search-state budget is
+    ``world.caches.max_state_bytes`` (set by ``--max-memory``).
     """
     cache = world.caches.search_spaces
     sp = cache.get(connectivity)
-    if sp is None or sp.blocked is not world.blocked:
-        sp = GridSearchSpace(world.grid, world.blocked, connectivity, occupancy=world.occupancy)
+    if sp is None or sp.occupancy is not world.occupancy:
+        sp = GridSearchSpace(world.grid, world.occupancy, connectivity)
         cache[connectivity] = sp
+    sp.max_state_bytes = world.caches.max_state_bytes
     return sp

@@ -366,12 +366,10 @@ def signed_distance_points(obstacles: Iterable[Obstacle], points_m) -> np.ndarra
     return d
 
 
-def iter_blocks(grid: VoxelGrid, lo_m, hi_m, max_block_voxels: int = 4_000_000) -> Iterator[tuple]:
-    """Voxel index slabs covering the world box ``[lo_m, hi_m]`` (clipped to the grid).
+def voxel_range(grid: VoxelGrid, lo_m, hi_m) -> tuple[np.ndarray, np.ndarray]:
+    """Voxel index range ``lo .. hi - 1`` (int64 (3,) each, clipped to the grid) whose centres may lie in a box.
 
-    Yields ``(sl, xs, ys, zs)``: an index tuple of slices into the unpadded grid and
-    the broadcast-shaped centre coordinates of that slab, in x slabs of at most
-    ``max_block_voxels`` voxels, so memory stays bounded for large obstacles.
+    Half a voxel wider than the box on each side; empty when ``hi <= lo`` on an axis.
     """
     # clip in float before converting: a coordinate of 1e19 m (or 1e300) must not overflow int64
     # and wrap around to a negative index, which would drop the obstacle
@@ -380,6 +378,23 @@ def iter_blocks(grid: VoxelGrid, lo_m, hi_m, max_block_voxels: int = 4_000_000) 
     hi_f = np.ceil((np.asarray(hi_m, dtype=np.float64) - grid.origin) / grid.resolution + 0.5)
     lo = np.clip(np.where(np.isnan(lo_f), 0.0, lo_f), 0.0, shape).astype(np.int64)
     hi = np.clip(np.where(np.isnan(hi_f), shape, hi_f), 0.0, shape).astype(np.int64)
+    return lo, hi
+
+
+def iter_blocks(grid: VoxelGrid, lo_m, hi_m, max_block_voxels: int = 4_000_000,
+                window: tuple[np.ndarray, np.ndarray] | None = None) -> Iterator[tuple]:
+    """Voxel index slabs covering the world box ``[lo_m, hi_m]`` (clipped to the grid).
+
+    Yields ``(sl, xs, ys, zs)``: an index tuple of slices into the unpadded grid and
+    the broadcast-shaped centre coordinates of that slab, in x slabs of at most
+    ``max_block_voxels`` voxels, so memory stays bounded for large obstacles.
+    ``window = (lo, hi)`` (voxel indices) clips the slabs further: a block of the
+    block store gets exactly the voxels, and centre coordinates, of the whole grid's.
+    """
+    lo, hi = voxel_range(grid, lo_m, hi_m)
+    if window is not None:
+        lo = np.maximum(lo, window[0])
+        hi = np.minimum(hi, window[1])
     if np.any(hi <= lo):
         return
     ys = grid.axis_centres(1, lo[1], hi[1])[None, :, None]

@@ -143,6 +143,7 @@ class WorldSpec(_Strict):
     obstacles: list[ObstacleSpec] = Field(default_factory=list)
     voxel_map: str | None = None
     terrain: TerrainSpec | None = None
+    storage: Literal["auto", "sparse", "dense"] | None = None  # None = auto (docs/architecture.md)
     _c = field_validator("size", "origin", "resolution")(_finite)
 
     @field_validator("size")

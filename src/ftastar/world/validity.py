@@ -6,12 +6,12 @@ over ONE value object, :class:`Occupancy`, built once per world
 as a single argument; the functions below are compiled and may be called from
 compiled callers (``segment_free(occ, p, q)``) or from Python.
 
-Conventions: voxels are cell-centred boxes ``origin + [i, i+1) * res``; the
-occupancy is stored padded by one blocked layer (C order); a point or segment
-outside the grid is not free.
+Conventions: voxels are cell-centred boxes ``origin + [i, i+1) * res``; a point
+or segment outside the grid is not free.
 
-The occupancy object is the seam for another storage (e.g. a block-sparse store):
-only :func:`voxel_blocked` and :func:`field_at` read the arrays directly.
+The occupancy is stored in blocks (:mod:`ftastar.world.store`; the dense grid is
+the one-block case); only :func:`tiled_blocked` and :func:`field_at_block` read
+the arrays directly.
 """
 
 from __future__ import annotations
@@ -21,30 +21,52 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
+#: Sentinels of :attr:`Occupancy.slot` (a block with no stored voxels).
+EMPTY = -1  # every voxel of the block is inside the grid and free
+FULL = -2  # every voxel is blocked (or outside the grid)
+EMPTY_EDGE = -3  # the block's voxels inside the grid are free; it also holds voxels outside the grid
+
 
 class Occupancy(NamedTuple):
-    """A world's inflated occupancy, as numba-passable value.
+    """A world's inflated occupancy in blocks, as a numba-passable value.
+
+    The grid is tiled in *tiled coordinates* ``t = voxel index + 1`` (so the padding
+    layer of the dense layout is ``t = 0`` and ``t = n + 1``), cut into blocks of
+    ``block`` voxels.  A block either stores its voxels (``slot >= 0``: ``data[slot *
+    BV : (slot + 1) * BV]``, C order inside the block, 1 = blocked, voxels outside the
+    grid stored as blocked) or is uniform (:data:`EMPTY`, :data:`FULL`,
+    :data:`EMPTY_EDGE`).  The dense layout is the one-block case: one block of the
+    padded grid's shape, ``data`` the padded array itself.
 
     Attributes
     ----------
-    blocked : ndarray, uint8, 1-D
-        Flat C-order padded occupancy, 1 = blocked; the padding layer is blocked.
+    slot : ndarray, int32, 1-D
+        Per block (C order over ``nblocks``): its slot in ``data`` or a sentinel.
+    data : ndarray, uint8, 1-D
+        The stored blocks, ``BV = prod(block)`` voxels each.
     shape : tuple of 3 int
-        Interior voxel counts ``(nx, ny, nz)``; the padded shape is ``shape + 2``.
+        Interior voxel counts ``(nx, ny, nz)``.
     origin : ndarray, float64, (3,)
         World coordinates of the grid's lower corner, metres.
     resolution : ndarray, float64, (3,)
         Voxel edge lengths, metres.
+    block : tuple of 3 int
+        Voxels per block along each axis.
+    nblocks : tuple of 3 int
+        Blocks along each axis (covering tiled coordinates ``0 .. n + 1``).
     """
 
-    blocked: np.ndarray
+    slot: np.ndarray
+    data: np.ndarray
     shape: tuple[int, int, int]
     origin: np.ndarray
     resolution: np.ndarray
+    block: tuple[int, int, int]
+    nblocks: tuple[int, int, int]
 
 
 def make_occupancy(grid, blocked_padded: np.ndarray) -> Occupancy:
-    """The :class:`Occupancy` of a padded uint8 grid (a view: no copy of the voxels).
+    """The dense (one-block) :class:`Occupancy` of a padded uint8 grid (a view: no copy).
 
     Parameters
     ----------
@@ -57,16 +79,21 @@ def make_occupancy(grid, blocked_padded: np.ndarray) -> Occupancy:
     if b.dtype != np.uint8 or b.shape != tuple(grid.padded_shape) or not b.flags.c_contiguous:
         raise ValueError("blocked_padded must be C-contiguous uint8 with the grid's padded shape")
     nx, ny, nz = (int(v) for v in grid.shape)
-    return Occupancy(b.reshape(-1), (nx, ny, nz), np.ascontiguousarray(grid.origin, dtype=np.float64),
-                     np.ascontiguousarray(grid.resolution, dtype=np.float64))
+    return Occupancy(np.zeros(1, dtype=np.int32), b.reshape(-1), (nx, ny, nz),
+                     np.ascontiguousarray(grid.origin, dtype=np.float64),
+                     np.ascontiguousarray(grid.resolution, dtype=np.float64), (nx + 2, ny + 2, nz + 2), (1, 1, 1))
 
 
 # ------------------------------------------------------------------ voxel lookup
 @njit(cache=True, inline="always")
-def padded_index(occ, i, j, k):
-    """Flat index of voxel (i, j, k) in the padded layout (i, j, k may be -1 .. n)."""
-    _, ny, nz = occ.shape
-    return ((i + 1) * (ny + 2) + (j + 1)) * (nz + 2) + (k + 1)
+def block_of(occ, tx, ty, tz):
+    """(block id, index inside the block) of tiled coordinates (tx, ty, tz)."""
+    bx_, by_, bz_ = occ.block
+    _, nby, nbz = occ.nblocks
+    bx = tx // bx_
+    by = ty // by_
+    bz = tz // bz_
+    return (bx * nby + by) * nbz + bz, ((tx - bx * bx_) * by_ + (ty - by * by_)) * bz_ + (tz - bz * bz_)
 
 
 @njit(cache=True, inline="always")
@@ -76,18 +103,83 @@ def inside(occ, i, j, k):
     return 0 <= i < nx and 0 <= j < ny and 0 <= k < nz
 
 
+@njit(cache=True, inline="always")
+def tiled_blocked(occ, tx, ty, tz):
+    """True if the voxel at tiled coordinates (tx, ty, tz) is blocked or outside the grid."""
+    nx, ny, nz = occ.shape
+    if not (1 <= tx <= nx and 1 <= ty <= ny and 1 <= tz <= nz):
+        return True
+    b, loc = block_of(occ, tx, ty, tz)
+    s = occ.slot[b]
+    if s >= 0:
+        bx_, by_, bz_ = occ.block
+        return occ.data[np.int64(s) * (bx_ * by_ * bz_) + loc] != 0
+    return s == FULL
+
+
 @njit(cache=True)
 def voxel_blocked(occ, i, j, k):
     """True if voxel (i, j, k) is blocked or outside the grid."""
-    if not inside(occ, i, j, k):
-        return True
-    return occ.blocked[padded_index(occ, i, j, k)] != 0
+    return tiled_blocked(occ, i + 1, j + 1, k + 1)
+
+
+@njit(cache=True, inline="always")
+def free_mask27(occ, tx, ty, tz):
+    """Bit mask of the free voxels of the 27-neighbourhood of tiled (tx, ty, tz).
+
+    Bit ``(di + 1) * 9 + (dj + 1) * 3 + (dk + 1)`` is set when voxel
+    ``(tx + di, ty + dj, tz + dk)`` is free.
+    """
+    free = 0
+    for di in range(-1, 2):
+        for dj in range(-1, 2):
+            for dk in range(-1, 2):
+                if not tiled_blocked(occ, tx + di, ty + dj, tz + dk):
+                    free |= 1 << ((di + 1) * 9 + (dj + 1) * 3 + (dk + 1))
+    return free
+
+
+class FieldView(NamedTuple):
+    """A per-voxel float32 field in the blocks of an :class:`Occupancy`, numba-passable.
+
+    ``slot[b] >= 0``: the block's values are ``data[slot * BV : (slot + 1) * BV]``;
+    :data:`FIELD_ZERO`: the block is zero; :data:`FIELD_UNFILLED`: not computed yet
+    (a compiled reader records the block in ``need[0]`` and reads 0; its Python caller
+    fills the block and calls again, see :func:`ftastar.fields.safety.with_field_blocks`).
+    """
+
+    slot: np.ndarray
+    data: np.ndarray
+    need: np.ndarray
+
+
+FIELD_UNFILLED = -1
+FIELD_ZERO = -2
+
+
+def dense_field_view(field_padded: np.ndarray) -> FieldView:
+    """The one-block :class:`FieldView` of a padded float32 array (a view)."""
+    f = np.ascontiguousarray(field_padded, dtype=np.float32).reshape(-1)
+    return FieldView(np.zeros(1, dtype=np.int32), f, np.full(1, -1, dtype=np.int64))
+
+
+@njit(cache=True, inline="always")
+def field_at_block(field, bv, b, loc):
+    """Value of a :class:`FieldView` at (block b, index loc); records an unfilled block in ``field.need``."""
+    s = field.slot[b]
+    if s >= 0:
+        return field.data[np.int64(s) * bv + loc]
+    if s == FIELD_UNFILLED:
+        field.need[0] = b
+    return np.float32(0.0)
 
 
 @njit(cache=True, inline="always")
 def field_at(field, occ, i, j, k):
-    """Value of a padded per-voxel field at voxel (i, j, k) (inside the grid)."""
-    return field[padded_index(occ, i, j, k)]
+    """Value of a :class:`FieldView` at voxel (i, j, k) (inside the grid)."""
+    b, loc = block_of(occ, i + 1, j + 1, k + 1)
+    bx_, by_, bz_ = occ.block
+    return field_at_block(field, bx_ * by_ * bz_, b, loc)
 
 
 @njit(cache=True)
@@ -105,6 +197,17 @@ def points_free(occ, P):
     out = np.empty(P.shape[0], dtype=np.bool_)
     for n in range(P.shape[0]):
         out[n] = point_free(occ, P[n, 0], P[n, 1], P[n, 2])
+    return out
+
+
+@njit(cache=True)
+def occupancy_box(occ, lo, hi):
+    """The occupancy of the voxel box ``lo .. hi - 1`` (int64 (3,)), uint8, 1 = blocked or outside."""
+    out = np.empty((hi[0] - lo[0], hi[1] - lo[1], hi[2] - lo[2]), dtype=np.uint8)
+    for a in range(out.shape[0]):
+        for b in range(out.shape[1]):
+            for c in range(out.shape[2]):
+                out[a, b, c] = 1 if voxel_blocked(occ, lo[0] + a, lo[1] + b, lo[2] + c) else 0
     return out
 
 
@@ -211,7 +314,10 @@ def _traverse(occ, p, q, field, mode, out):
 
 
 # read-only constants frozen into the compiled callers (no allocation per call)
-_NO_FIELD = np.zeros(1, dtype=np.float32)
+#: A field that is zero everywhere (for traversals and pruning that read no field).
+ZERO_FIELD = FieldView(np.full(1, FIELD_ZERO, dtype=np.int32), np.zeros(1, dtype=np.float32),
+                       np.full(1, -1, dtype=np.int64))
+_NO_FIELD = ZERO_FIELD
 _NO_OUT = np.zeros((0, 3), dtype=np.int64)
 
 
@@ -233,10 +339,11 @@ def segments_free(occ, P, Q):
 
 @njit(cache=True)
 def segment_max(field, occ, p, q):
-    """Maximum of a padded per-voxel field over the voxels the segment p -> q traverses.
+    """Maximum of a :class:`FieldView` over the voxels the segment p -> q traverses.
 
     The voxels are those :func:`segment_free` checks (the same traversal); voxels
-    outside the grid are skipped.  ``-inf`` if the segment lies wholly outside.
+    outside the grid are skipped.  ``-inf`` if the segment lies wholly outside.  An
+    unfilled block reads 0 and is recorded in ``field.need[0]``.
     """
     _, acc, _ = _traverse(occ, p, q, field, _MODE_MAX, _NO_OUT)
     return acc

@@ -11,6 +11,7 @@ point of a segment that touches only free voxels is at least
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -19,11 +20,12 @@ import numpy as np
 
 from ..errors import InputError
 from ..formatting import fmt_point
-from .grid import VoxelGrid, check_memory
+from .grid import VoxelGrid, check_memory, check_memory_bytes
 from .movingai import VoxelMap, read_3dmap
 from .obstacles import obstacle_from_spec, rasterize, signed_distance_points
 from .scenario import WorldSpec
-from .validity import Occupancy, make_occupancy, points_free, segment_free, segments_free
+from .store import BLOCK_EDGE, INDEX_BYTES_PER_BLOCK, block_counts, build_block_occupancy, dense_from_blocks, stored_bytes
+from .validity import Occupancy, make_occupancy, occupancy_box, points_free, segment_free, segments_free
 
 if TYPE_CHECKING:
     from .terrain import Terrain
@@ -44,11 +46,14 @@ class WorldCaches:
         Search spaces by connectivity (:func:`ftastar.search.space_for`).
     free_fraction : float or None
         Fraction of free voxels in the inflated grid (sampling planners size their trees by it).
+    max_state_bytes : int or None
+        Budget for each search space's state (``--max-memory``); None = no budget.
     """
 
     safety_field: object | None = None
     search_spaces: dict = field(default_factory=dict)
     free_fraction: float | None = None
+    max_state_bytes: int | None = None
 
     def clear(self) -> None:
         """Release everything (the next use rebuilds it)."""
@@ -66,38 +71,56 @@ class World:
     grid : VoxelGrid
     obstacles : list of Obstacle
         Analytic primitives (not inflated), metres.
-    blocked_raw : ndarray uint8, padded
-        1 where a voxel centre lies inside an obstacle (or the voxel map / seabed).
-    blocked : ndarray uint8, padded
-        The inflated occupancy every planner treats as blocked.
+    occupancy : Occupancy
+        The inflated occupancy every planner treats as blocked, in the block store
+        (:mod:`ftastar.world.store`; ``storage == "dense"``: one block, the padded grid).
     inflation_m : float
         Distance by which obstacles were grown, metres.
+    storage : {"sparse", "dense"}
+        How the occupancy is stored.
+    terrain_clearance_m : float
+        The vehicle radius + margin the seabed was rasterized with (metres).
     """
 
     grid: VoxelGrid
     obstacles: list
-    blocked_raw: np.ndarray
-    blocked: np.ndarray
+    occupancy: Occupancy
     inflation_m: float
     voxel_map: VoxelMap | None = None
     terrain: Terrain | None = None
     timings: dict = field(default_factory=dict)
     caches: WorldCaches = field(default_factory=WorldCaches)
+    storage: str = "sparse"
+    terrain_clearance_m: float = 0.0
+    _blocked: np.ndarray | None = None
+    _blocked_raw: np.ndarray | None = None
     _voxel_tree: tuple[Any, np.ndarray] | None = None
-    _occupancy: tuple | None = None  # (the blocked array it was built from, Occupancy)
+
+    # ---------------------------------------------------------- dense views
+    @property
+    def blocked(self) -> np.ndarray:
+        """The inflated occupancy as a padded dense uint8 array (1 = blocked).
+
+        The dense layout's own array; for a sparse world it is materialized on first use
+        (1 byte a voxel: for plots, oracles and small worlds, never on a planning path).
+        """
+        if self._blocked is None:
+            check_memory_bytes(self.grid.n_padded, "world", "a dense copy of the occupancy")
+            self._blocked = dense_from_blocks(self.occupancy, self.grid)
+        return self._blocked
+
+    @property
+    def blocked_raw(self) -> np.ndarray:
+        """The un-inflated occupancy (obstacles, voxel map, seabed) as a padded dense uint8 array.
+
+        Built on first use for a sparse world (plots and statistics of small worlds).
+        """
+        if self._blocked_raw is None:
+            check_memory_bytes(self.grid.n_padded, "world", "a dense raw occupancy")
+            self._blocked_raw = _raw_dense(self.grid, self.obstacles, self.voxel_map, self.terrain)
+        return self._blocked_raw
 
     # ---------------------------------------------------------- validity
-    @property
-    def occupancy(self) -> Occupancy:
-        """The inflated occupancy as one :class:`~ftastar.world.validity.Occupancy` (built once, a view).
-
-        Compiled planners take this object; the search space is
-        :func:`ftastar.search.space_for(world) <ftastar.search.space_for>`.
-        """
-        if self._occupancy is None or self._occupancy[0] is not self.blocked:
-            self._occupancy = (self.blocked, make_occupancy(self.grid, self.blocked))
-        return self._occupancy[1]
-
     def is_free(self, points_m) -> np.ndarray:
         """True where a point's voxel is free in the inflated grid (outside = blocked)."""
         P = np.ascontiguousarray(np.atleast_2d(np.asarray(points_m, dtype=np.float64)))
@@ -223,7 +246,6 @@ class World:
         """
         p = np.asarray(p_m, dtype=np.float64)
         c = self.grid.world_to_voxel(p[None])[0]
-        free = VoxelGrid.interior(self.blocked) == 0
         res = self.grid.resolution
         shape = np.asarray(self.grid.shape)
         r = 2
@@ -232,7 +254,9 @@ class World:
             rad = np.ceil(r_m / res - 1e-9).astype(np.int64)
             lo = np.clip(c - rad, 0, shape)
             hi = np.clip(c + rad + 1, 0, shape)
-            sub = np.argwhere(free[lo[0]:hi[0], lo[1]:hi[1], lo[2]:hi[2]]) + lo
+            if np.any(hi <= lo):
+                return None, float("inf")
+            sub = np.argwhere(occupancy_box(self.occupancy, lo, hi) == 0) + lo
             if len(sub):
                 pts = self.grid.voxel_to_world(sub)
                 d = np.linalg.norm(pts - p, axis=1)
@@ -249,6 +273,45 @@ def inflation_radius(vehicle_radius_m: float, safety_margin_m: float, grid: Voxe
     return r + grid.voxel_half_diagonal_m if conservative and r > 0 else r
 
 
+def _raw_dense(grid: VoxelGrid, obstacles, vmap, terrain) -> np.ndarray:
+    """The padded dense raw occupancy (obstacles at distance 0, voxel map, seabed)."""
+    raw = grid.new_padded(np.uint8, 0, border=1)
+    raw_in = VoxelGrid.interior(raw)
+    if vmap is not None:
+        raw_in |= vmap.blocked.astype(np.uint8)
+    if terrain is not None:
+        terrain.rasterize(grid, raw_in, 0.0, raw=True)
+    rasterize(grid, obstacles, raw_in, 0.0)
+    return raw
+
+
+def _dense_inflated(grid: VoxelGrid, obstacles, vmap, terrain, raw: np.ndarray, infl: float,
+                    terrain_clearance_m: float) -> np.ndarray:
+    """The padded dense inflated occupancy (the dense layout, and the oracle of the block store)."""
+    if not (infl > 0 or terrain is not None):
+        return raw
+    blocked = raw.copy()
+    b_in = VoxelGrid.interior(blocked)
+    if infl > 0:
+        rasterize(grid, obstacles, b_in, infl)
+    if terrain is not None:
+        # the terrain's rasterization is conservative over each voxel footprint by itself, and adds
+        # the minimum altitude and depth bounds even for a point vehicle
+        terrain.rasterize(grid, b_in, terrain_clearance_m, raw=False)
+    if infl > 0 and vmap is not None and vmap.blocked.any():
+        from scipy.ndimage import distance_transform_edt
+
+        d = distance_transform_edt(~vmap.blocked, sampling=grid.resolution)
+        # centre-to-centre distance; a blocked voxel's face is half a voxel nearer
+        b_in |= (d <= infl + 0.5 * grid.resolution.min()).astype(np.uint8)
+        del d
+    return blocked
+
+
+#: World storages ``build_world`` accepts.
+STORAGES = ("auto", "sparse", "dense")
+
+
 def build_world(
     spec: WorldSpec,
     vehicle_radius_m: float = 0.0,
@@ -256,6 +319,7 @@ def build_world(
     conservative: bool = True,
     base_dir: str | None = None,
     with_field: bool = True,
+    storage: str = "auto",
 ) -> World:
     """Build a :class:`World` from a world spec.
 
@@ -269,14 +333,25 @@ def build_world(
         through free voxels keep the full clearance.
     base_dir : str, optional
         Directory that relative data paths (voxel maps, terrain) are resolved against.
+    with_field : bool
+        Count a dense safety field in the memory check of a dense world.
+    storage : {"auto", "sparse", "dense"}
+        ``sparse``: the block store (:mod:`ftastar.world.store`), cost follows the
+        obstacle and seabed surfaces; ``dense``: padded arrays over the whole volume
+        (the one-block layout; the oracle the tests compare the store with).
+        ``auto``: dense for voxel maps (already dense data), sparse otherwise.
     """
+    if storage not in STORAGES:
+        raise InputError("world.storage", f"must be one of {', '.join(STORAGES)}; got {storage!r}")
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     vmap = None
     terrain = None
+    dense = storage == "dense" or (storage == "auto" and spec.voxel_map is not None)
     if spec.voxel_map is not None:
         from pathlib import Path
 
+        dense = True  # a voxel map is dense data already
         path = Path(spec.voxel_map)
         if not path.is_absolute() and base_dir is not None and not path.exists():
             path = Path(base_dir) / path
@@ -287,43 +362,35 @@ def build_world(
     elif spec.terrain is not None:
         from .terrain import terrain_grid
 
-        terrain, grid = terrain_grid(spec, base_dir, with_field=with_field)
+        terrain, grid = terrain_grid(spec, base_dir, with_field=with_field and dense, dense=dense)
     else:
         grid = VoxelGrid.from_size(spec.size, spec.resolution_xyz, spec.origin, field="world.size",
                                    with_field=with_field)
-    check_memory(grid, "world.resolution", with_field=with_field)
+    if dense:
+        check_memory(grid, "world.resolution", with_field=with_field)
+    else:
+        n_blocks = math.prod(block_counts(grid))
+        check_memory_bytes(INDEX_BYTES_PER_BLOCK * n_blocks, "world.resolution",
+                           f"the block index of a {grid.shape[0]}x{grid.shape[1]}x{grid.shape[2]} voxel world "
+                           f"({n_blocks:.3g} blocks of {BLOCK_EDGE}^3)")
     timings["load_s"] = time.perf_counter() - t0
 
-    t0 = time.perf_counter()
     obstacles = [obstacle_from_spec(o) for o in spec.obstacles]
-    raw = grid.new_padded(np.uint8, 0, border=1)
-    raw_in = VoxelGrid.interior(raw)
-    if vmap is not None:
-        raw_in |= vmap.blocked.astype(np.uint8)
-    if terrain is not None:
-        terrain.rasterize(grid, raw_in, 0.0, raw=True)
-    rasterize(grid, obstacles, raw_in, 0.0)
-    timings["rasterize_s"] = time.perf_counter() - t0
-
-    t0 = time.perf_counter()
     infl = inflation_radius(vehicle_radius_m, safety_margin_m, grid, conservative)
-    if infl > 0 or terrain is not None:
-        blocked = raw.copy()
-        b_in = VoxelGrid.interior(blocked)
-        if infl > 0:
-            rasterize(grid, obstacles, b_in, infl)
-        if terrain is not None:
-            # the terrain's rasterization is conservative over each voxel footprint by itself, and adds
-            # the minimum altitude and depth bounds even for a point vehicle
-            terrain.rasterize(grid, b_in, float(vehicle_radius_m) + float(safety_margin_m), raw=False)
-        if infl > 0 and vmap is not None and vmap.blocked.any():
-            from scipy.ndimage import distance_transform_edt
-
-            d = distance_transform_edt(~vmap.blocked, sampling=grid.resolution)
-            # centre-to-centre distance; a blocked voxel's face is half a voxel nearer
-            b_in |= (d <= infl + 0.5 * grid.resolution.min()).astype(np.uint8)
-            del d
-    else:
-        blocked = raw
+    t_clear = float(vehicle_radius_m) + float(safety_margin_m)
+    if dense:
+        t0 = time.perf_counter()
+        raw = _raw_dense(grid, obstacles, vmap, terrain)
+        timings["rasterize_s"] = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        blocked = _dense_inflated(grid, obstacles, vmap, terrain, raw, infl, t_clear)
+        timings["inflate_s"] = time.perf_counter() - t0
+        occ = make_occupancy(grid, blocked)
+        return World(grid, obstacles, occ, infl, vmap, terrain, timings, storage="dense",
+                     terrain_clearance_m=t_clear, _blocked=blocked, _blocked_raw=raw)
+    t0 = time.perf_counter()
+    occ = build_block_occupancy(grid, obstacles, infl, terrain, t_clear)
     timings["inflate_s"] = time.perf_counter() - t0
-    return World(grid, obstacles, raw, blocked, infl, vmap, terrain, timings)
+    timings["stored_bytes"] = stored_bytes(occ)
+    return World(grid, obstacles, occ, infl, vmap, terrain, timings, storage="sparse",
+                 terrain_clearance_m=t_clear)

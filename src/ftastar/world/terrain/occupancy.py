@@ -230,11 +230,13 @@ class Terrain:
         return rep
 
 
-def terrain_grid(spec, base_dir: str | None = None, with_field: bool = True) -> tuple[Terrain, VoxelGrid]:
+def terrain_grid(spec, base_dir: str | None = None, with_field: bool = True,
+                 dense: bool = True) -> tuple[Terrain, VoxelGrid]:
     """The terrain and voxel grid of a :class:`~ftastar.world.scenario.WorldSpec` with ``terrain``.
 
     A world too large for the machine is refused (InputError naming ``world.resolution``
-    with the estimate) before its columns are allocated; ``with_field`` counts a safety field.
+    with the estimate) before its columns are allocated; ``with_field`` counts a safety field,
+    ``dense`` the voxels of a dense world (a sparse world pays for its columns only).
     """
     if spec.size is not None:
         raise InputError("world.size", "not used with a terrain: the terrain's region (or data extent) sets the world's "
@@ -243,6 +245,6 @@ def terrain_grid(spec, base_dir: str | None = None, with_field: bool = True) -> 
         raise InputError("world.origin", "not used with a terrain: the local frame's origin is the terrain's "
                                          "south-west corner at the sea surface; remove 'origin'")
     dx, dy, dz = (float(r) for r in spec.resolution_xyz)
-    bathy = load_bathymetry(spec.terrain, (dx, dy), base_dir, dz_m=dz, with_field=with_field)
+    bathy = load_bathymetry(spec.terrain, (dx, dy), base_dir, dz_m=dz if dense else None, with_field=with_field)
     terrain = Terrain(bathy, spec.terrain, dz)
     return terrain, terrain.grid
