@@ -218,7 +218,8 @@ def measure(row: Row, world: Path, timeout_s: float, repeat: int = 1, max_rss_gi
         wt = d.get("world_timings_s") or {}
         row.extra = {"search_s": d.get("search_time_s"), "total_s": d.get("total_time_s"),
                      "world_s": wt.get("world_total_s"), "stored_bytes": wt.get("stored_bytes"),
-                     "search_blocks": stats.get("search_blocks"), "search_state_bytes": stats.get("search_state_bytes")}
+                     "search_blocks": stats.get("search_blocks"), "search_state_bytes": stats.get("search_state_bytes"),
+                     "prune_s": stats.get("prune_s"), "field_fill_s": stats.get("field_fill_s")}
     return row
 
 
@@ -302,13 +303,17 @@ def _f(x: Any, fmt: str) -> str:
 
 
 def table(rows: list[Row], by_path: bool) -> str:
-    head = ("| start–goal (m) | storage | planner | status | wall (s) | peak RSS (GiB) | expanded | path (m) | note |"
-            if by_path else
-            "| world (m, 1 m voxels) | voxels | storage | planner | status | wall (s) | peak RSS (GiB) | expanded "
-            "| path (m) | note |")
+    """Markdown table of the rows; "world" and "planner" are the child's own build and planner-total times."""
+    common = ("| storage | planner | status | wall (s) | world (s) | planner (s) | peak RSS (GiB) | stored (MB) "
+              "| expanded | path (m) | note |")
+    head = ("| start–goal (m) " if by_path else "| world (m, 1 m voxels) | voxels ") + common
     lines = [head, "|" + "---|" * (head.count("|") - 1)]
     for r in rows:
-        cells = [_f(r.wall_s, ".1f") if r.status == "ok" else "—", _f(r.rss_gib, ".2f") if r.status == "ok" else "—",
+        ok = r.status == "ok"
+        stored = r.extra.get("stored_bytes")
+        cells = [_f(r.wall_s, ".1f") if ok else "—", _f(r.extra.get("world_s"), ".1f") if ok else "—",
+                 _f(r.extra.get("total_s"), ".1f") if ok else "—", _f(r.rss_gib, ".2f") if ok else "—",
+                 _f(None if stored is None else stored / 1e6, ",.0f"),
                  _f(r.expanded, ",d"), _f(r.length_m, ".0f"), r.note]
         first = [_f(r.straight_m, ".0f")] if by_path else [r.label, f"{r.voxels:.1e}"]
         lines.append("| " + " | ".join([*first, r.storage, r.planner, r.status, *cells]) + " |")
