@@ -402,11 +402,18 @@ def plot(vol: list[Row], path: list[Row], out: Path, baseline: Sequence[Row] = (
         for ax, key in ((axes[0], "wall_s"), (axes[1], "rss_gib")):
             y = min(getattr(r, key) for r in ok_all if r.voxels == lo)
             ax.loglog([lo, hi], [y, y * hi / lo], "--", color="grey", lw=1, label="∝ volume")
-    for r in {r.voxels: r for r in vol if r.status != "ok"}.values():
+    builds = [r for r in vol if r.planner == "astar" and r.status == "ok" and r.extra.get("world_s") is not None]
+    if builds:  # the world build alone (from the A* runs): follows the obstacle surfaces
+        axes[0].loglog([r.voxels for r in builds], [r.extra["world_s"] for r in builds], "-", color="C2", lw=1,
+                       marker=".", label="world build (in the A* runs)")
+    for r in vol:  # a row that did not finish: a mark at the top of both volume panels, in the planner's colour
+        if r.status == "ok":
+            continue
         for ax in axes[:2]:
-            ax.axvline(r.voxels, color="grey", ls=":", lw=1)
-        axes[1].annotate(r.status.split(" (")[0], (r.voxels, 0.5), rotation=90, fontsize=8, color="grey",
-                         xycoords=("data", "axes fraction"), ha="right", va="center")
+            ax.axvline(r.voxels, color=colours.get(r.planner, "grey"), ls=":", lw=1)
+            ax.annotate(f"{marks.get(r.planner, ('', r.planner))[1]}: {r.status.split(' (')[0]}", (r.voxels, 0.97),
+                        rotation=90, fontsize=7, color=colours.get(r.planner, "grey"),
+                        xycoords=("data", "axes fraction"), ha="right", va="top")
     axes[0].set(xlabel="world volume (voxels, 1 m)", ylabel="process wall time (s)", title="time vs volume")
     axes[1].set(xlabel="world volume (voxels, 1 m)", ylabel="peak RSS (GiB)", title="peak RSS vs volume")
     title = f"time vs path length ({path[0].label} m world)" if path else "time vs path length"
