@@ -93,6 +93,10 @@ CASES = [
     ("sweep-workers-zero", lambda d, s: ["sweep", str(d / "spec.yaml"), "--workers", "0"], "--workers"),
     ("sweep-workers-negative", lambda d, s: ["sweep", str(d / "spec.yaml"), "--workers", "-2"], "--workers"),
     ("sweep-timeout-nan", lambda d, s: ["sweep", str(d / "spec.yaml"), "--timeout", "nan"], "--timeout"),
+    ("plan-max-memory-unit", lambda d, s: ["plan", s, "--max-memory", "12Q"], "--max-memory"),
+    ("plan-max-memory-tiny", lambda d, s: ["plan", s, "--max-memory", "10K"], "--max-memory"),
+    ("plan-max-memory-percent", lambda d, s: ["plan", s, "--max-memory", "250%"], "--max-memory"),
+    ("track-max-memory-negative", lambda d, s: ["track", s, "--max-memory", "-1G"], "--max-memory"),
     ("voxelbench-limit-negative", lambda d, s: ["voxelbench", "m.3dmap", "m.3dscen", "--limit", "-1"], "--limit"),
     ("voxelbench-stride-zero", lambda d, s: ["voxelbench", "m.3dmap", "m.3dscen", "--stride", "0"], "--stride"),
 ]
@@ -194,3 +198,12 @@ def test_contract_holds_in_a_fresh_process(argv, names):
     from contract import assert_contract, run_cli
 
     assert_contract(run_cli(argv, isolated=True), 2, names=names)
+
+
+def test_memory_cap_stops_the_search_with_exit_3_and_says_how_far_it_got(tmp_path):
+    """A cap below what the search needs is a normal 'limit' result (exit 3, one line), not an OOM kill."""
+    proc = run_cli(["plan", "paper-6", "--max-memory", "140M"], cwd=tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    out = proc.stdout.decode()
+    assert b"Traceback" not in proc.stderr
+    assert "memory limit" in out and "expansions" in out and "--max-memory" in out

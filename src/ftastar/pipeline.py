@@ -80,8 +80,25 @@ def slow_profiles(vehicle, cruise_m_s: float, turn_margin: float, pitch_margin: 
     return tuple(out)
 
 
-def prepare(scenario: Scenario | str | Path, seed: int = 0) -> Setup:
-    """Build the world and planning problem of a scenario (validating start and goal)."""
+def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: int | str | None = "auto") -> Setup:
+    """Build the world and planning problem of a scenario (validating start and goal).
+
+    Parameters
+    ----------
+    scenario : Scenario, str or Path
+        A scenario, a YAML file or a bundled name.
+    seed : int
+        Seed of the problem (stochastic planners).
+    max_memory_bytes : int, "auto" or None
+        Cap on the whole process (bytes; ``"auto"``: 80 % of the memory available now;
+        None: no cap).  What the process holds after the world is built is subtracted;
+        the rest is the search budget (``world.caches.max_state_bytes``): a search that
+        would pass it stops with status ``limit`` and says how far it got.
+    """
+    from .world.grid import DEFAULT_MEMORY_FRACTION, available_memory_bytes, process_rss_bytes
+
+    if max_memory_bytes == "auto":
+        max_memory_bytes = int(DEFAULT_MEMORY_FRACTION * (available_memory_bytes() + process_rss_bytes()))
     sc = scenario if isinstance(scenario, Scenario) else load_scenario(scenario)
     t0 = time.perf_counter()
     vehicle = vehicle_from_spec(sc.vehicle)
@@ -94,6 +111,9 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0) -> Setup:
     start = world.check_endpoint("start", start_in)
     goal = world.check_endpoint("goal", goal_in)
     problem = PlanningProblem(world, start, goal, limits, sc.name, seed)
+    if max_memory_bytes is not None:
+        world.caches.max_memory_bytes = int(max_memory_bytes)
+        world.caches.max_state_bytes = max(0, int(max_memory_bytes) - process_rss_bytes())
     timings = dict(world.timings)
     timings["world_total_s"] = time.perf_counter() - t0
     return Setup(sc, world, vehicle, limits, problem, timings)

@@ -140,6 +140,21 @@ def add_seed(parser: argparse.ArgumentParser, help_text: str = "seed for stochas
     parser.add_argument("--seed", type=seed_value, default=0, metavar="N", help=help_text + f"; 0..{MAX_SEED}")
 
 
+def add_max_memory(parser: argparse.ArgumentParser) -> None:
+    """``--max-memory SIZE``: the process's memory cap (a search that would pass it stops, exit 3)."""
+    parser.add_argument("--max-memory", default=None, metavar="SIZE",
+                        help="memory cap for the whole run, e.g. 8G, 500M or 60%% (default: 80%% of the memory "
+                             "available); a search that would pass it stops with exit 3 and says how far it got")
+
+
+def max_memory(args: argparse.Namespace) -> int | str:
+    """The ``--max-memory`` value in bytes (``"auto"`` when not given)."""
+    from ..world.grid import parse_memory
+
+    value = getattr(args, "max_memory", None)
+    return "auto" if value is None else parse_memory(value, "--max-memory")
+
+
 def add_quiet(parser: argparse.ArgumentParser) -> None:
     """Add ``--quiet``: no summary, progress or 'wrote' lines; errors are still printed."""
     parser.add_argument("--quiet", "-q", action="store_true",

@@ -13,11 +13,13 @@ from ..formatting import fmt_value
 from ..outputs import atomic_path, write_text
 from .common import (
     add_help_params,
+    add_max_memory,
     add_quiet,
     add_seed,
     chatty,
     check_dir_option,
     check_file_option,
+    max_memory,
     output_dir,
     parse_params,
     print_help_params,
@@ -38,6 +40,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="directory for result.json and scene.png")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
     add_help_params(s)
+    add_max_memory(s)
     add_quiet(s)
     s.set_defaults(func=run)
     return s
@@ -54,7 +57,7 @@ def run(args: argparse.Namespace) -> int:
     check_dir_option(args.out, "--out", ("result.json", "scene.png"))
     check_file_option(args.html, "--html")
     t0 = time.perf_counter()
-    setup = prepare(args.scenario, seed=args.seed)
+    setup = prepare(args.scenario, seed=args.seed, max_memory_bytes=max_memory(args))
     result, metrics = run_planner(setup, args.planner, params)
     obj = result_json(setup, result, metrics)
     obj["process_time_s"] = time.perf_counter() - t0

@@ -12,12 +12,14 @@ from ..errors import InputError
 from ..outputs import atomic_path
 from .common import (
     add_help_params,
+    add_max_memory,
     add_quiet,
     add_seed,
     chatty,
     check_dir_option,
     check_file_option,
     float_value,
+    max_memory,
     output_dir,
     parse_params,
     print_help_params,
@@ -44,6 +46,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--out", metavar="DIR", help="directory for track.json, trajectory.csv and plots")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
     add_help_params(s)
+    add_max_memory(s)
     add_quiet(s)
     s.set_defaults(func=run)
     return s
@@ -65,7 +68,7 @@ def run(args: argparse.Namespace) -> int:
                                          "cross_track.png"))
     check_file_option(args.html, "--html")
     t0 = time.perf_counter()
-    setup = prepare(args.scenario, seed=args.seed)
+    setup = prepare(args.scenario, seed=args.seed, max_memory_bytes=max_memory(args))
     planners = args.planner or [setup.scenario.planner.name]
     runs: dict[str, tuple[Any, Any, dict[str, Any]]] = {}
     for name in planners:

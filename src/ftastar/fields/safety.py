@@ -34,7 +34,7 @@ import numpy as np
 
 from ..world.grid import VoxelGrid
 from ..world.obstacles import iter_blocks, voxel_range
-from ..world.validity import FIELD_UNFILLED, FIELD_ZERO, FieldView, dense_field_view
+from ..world.validity import FIELD_REQUESTED, FIELD_UNFILLED, FIELD_ZERO, FieldView, dense_field_view, need_array, needed_blocks
 
 
 @dataclass(frozen=True)
@@ -286,7 +286,7 @@ class SafetyField:
             self._slot = np.full(n_blocks, FIELD_UNFILLED, dtype=np.int32)
             self._data = np.zeros(0, dtype=np.float32)
             self._used = 0
-            self._view = FieldView(self._slot, self._data, np.full(1, -1, dtype=np.int64))
+            self._view = FieldView(self._slot, self._data, need_array())
         self.build_s = time.perf_counter() - t0
 
     # ------------------------------------------------------------ access
@@ -343,13 +343,18 @@ class SafetyField:
         occ = self._occ
         nb = np.asarray(occ.nblocks, dtype=np.int64)
         e = int(occ.block[0])
-        for b in np.atleast_1d(np.asarray(block_ids, dtype=np.int64)):
-            if self._slot[b] != FIELD_UNFILLED:
-                continue
-            c = np.asarray(np.unravel_index(int(b), tuple(nb)), dtype=np.int64)
-            lo_b = np.maximum(c - 1, 0)
-            hi_b = np.minimum(c + 2, nb)
-            self._fill_box(lo_b, hi_b, e)
+        ids = np.atleast_1d(np.asarray(block_ids, dtype=np.int64))
+        ids = ids[(self._slot[ids] == FIELD_UNFILLED) | (self._slot[ids] == FIELD_REQUESTED)]
+        coords = np.stack(np.unravel_index(ids, tuple(nb)), axis=-1).astype(np.int64)
+        if len(ids) <= 4:
+            # a search stepping into a block: the block and its 26 neighbours, where it goes next
+            for c in coords:
+                self._fill_box(np.maximum(c - 1, 0), np.minimum(c + 2, nb), e)
+        else:
+            # a pass that asked for many blocks (pruning): one box per 4^3 cell that holds a request
+            for cell in np.unique(coords // 4, axis=0):
+                lo_b = cell * 4
+                self._fill_box(lo_b, np.minimum(lo_b + 4, nb), e)
         self.stats["fill_s"] += time.perf_counter() - t0
         self._view = FieldView(self._slot, self._data, self._view.need)
 
@@ -359,7 +364,7 @@ class SafetyField:
         nb = self._occ.nblocks
         n = hi_b - lo_b
         sub = self._slot.reshape(nb)[lo_b[0]:hi_b[0], lo_b[1]:hi_b[1], lo_b[2]:hi_b[2]]
-        todo = sub == FIELD_UNFILLED
+        todo = (sub == FIELD_UNFILLED) | (sub == FIELD_REQUESTED)
         if not todo.any():
             return
         # voxel window of the box (tiled t -> voxel t - 1), clipped to the grid
@@ -418,15 +423,16 @@ def with_field_blocks(field: SafetyField, fn, *args):
     """Call a compiled reader ``fn(view, *args)`` until it needs no unfilled block; its result.
 
     A compiled reader of a :class:`~ftastar.world.validity.FieldView` reads 0 at an
-    unfilled block and records it in ``view.need[0]``: fill it and call again.
+    unfilled block and records it in ``view.need``: fill them all and call again (a
+    pass that reads many blocks restarts a few times, not once per block).
     """
     while True:
         view = field.view()
-        view.need[0] = -1
+        view.need[0] = 0
         out = fn(view, *args)
-        if view.need[0] < 0:
+        if view.need[0] == 0:
             return out
-        field.fill_blocks(np.array([int(view.need[0])]))
+        field.fill_blocks(needed_blocks(view))
 
 
 def safety_field(world, params: SafetyFieldParams, motion: Motion) -> SafetyField:

@@ -28,6 +28,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba.extending import register_jitable
 
+from ..numba_cache import key_cache_on_sources
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("dubins.py", "prune.py", "../world/validity.py"))
+
 __all__ = [
     "WORDS",
     "DubinsPath",

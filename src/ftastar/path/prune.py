@@ -24,8 +24,12 @@ import numpy as np
 from numba import njit
 
 from ..fields.safety import with_field_blocks
+from ..numba_cache import key_cache_on_sources
 from ..world.store import blocks_of_dense
 from ..world.validity import ZERO_FIELD, dense_field_view, segment_free, segment_max
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("dubins.py", "prune.py", "../world/validity.py"))
 
 
 @njit(cache=True)

@@ -69,6 +69,7 @@ from dataclasses import replace
 import numpy as np
 from numba import njit
 
+from ..numba_cache import key_cache_on_sources
 from ..path.prune import prune_indices
 from ..search.kernel import move_tables
 from ..world.validity import ZERO_FIELD, free_mask27
@@ -76,6 +77,9 @@ from .base import PlanningProblem, PlanResult
 from .common import MAX_TIME, SEED, BudgetedPlanner, budget_spent, max_iterations, resolve_seed
 from .params import Param, ParamSet
 from .registry import register
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "rrt.py", "../world/validity.py"))
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1

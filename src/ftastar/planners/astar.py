@@ -44,9 +44,11 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
             msg = "no path: the goal is unreachable from the start"
         elif out.limit_reason == "memory":
             budget = world.caches.max_state_bytes or 0
+            cap = world.caches.max_memory_bytes
+            of_cap = f" of the {cap / 1e6:.0f} MB cap, after building the world" if cap else ""
             msg = (f"memory limit: the search stopped after {out.expanded:,} expansions with "
-                   f"{out.state_bytes / 1e6:.1f} MB of search state in {out.blocks_touched:,} blocks "
-                   f"(budget {budget / 1e6:.1f} MB; raise --max-memory)")
+                   f"{out.state_bytes / 1e6:.1f} MB of search state and field in {out.blocks_touched:,} blocks "
+                   f"(search budget {budget / 1e6:.1f} MB{of_cap}; raise --max-memory)")
         else:
             msg = "expansion limit reached"
         return PlanResult(name, out.status, expanded_nodes=out.expanded, search_time_s=out.search_time_s,

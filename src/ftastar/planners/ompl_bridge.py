@@ -42,12 +42,16 @@ import numpy as np
 from numba import njit
 
 from ..errors import InputError
+from ..numba_cache import key_cache_on_sources
 from ..world.validity import Occupancy
 from ..world.validity import point_free as _point_free
 from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
 from .params import Param, ParamSet
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "rrt.py", "../world/validity.py"))
 
 try:  # pragma: no cover - exercised only when the extra is installed
     from ompl import base as ob

@@ -45,12 +45,16 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..numba_cache import key_cache_on_sources
 from ..world.validity import Occupancy
 from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .common import MAX_TIME, SEED, BudgetedPlanner, budget_spent, free_fraction, max_iterations, resolve_seed
 from .params import Param, ParamSet
 from .registry import register
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "rrt.py", "../world/validity.py"))
 
 _CHUNK = 512  # iterations per compiled call between budget checks
 _ZETA3 = 4.0 * math.pi / 3.0

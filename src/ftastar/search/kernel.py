@@ -25,7 +25,7 @@ whose 27-neighbourhood stays inside its block (most of them) reads its
 neighbours at fixed offsets; one on a block face looks every neighbour up.
 Before a node on a block face is expanded, every block of its neighbourhood
 must have a search slot and, for a field cost, a filled field block: when one is
-missing the kernel returns ``ST_NEED_FIELD`` (the block in ``need[0]``) or
+missing the kernel returns ``ST_NEED_FIELD`` (the block recorded in ``need``) or
 ``ST_NEED_SLOTS`` (no free slot), the driver fills or grows, and the query
 resumes exactly where it stopped (nothing was popped).  The dense world is the
 one-block case.
@@ -43,7 +43,11 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..numba_cache import key_cache_on_sources
 from ..world import validity as V
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("kernel.py", "../world/validity.py"))
 
 COST_DISTANCE = 0
 COST_RISK = 1
@@ -232,7 +236,7 @@ def neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, tx, ty, tz):
     """Make sure every block of the 27-neighbourhood of tiled (tx, ty, tz) can be searched.
 
     Allocates missing search slots; returns 0 when ready, ``ST_NEED_SLOTS`` when no
-    slot is free, or ``ST_NEED_FIELD`` with the unfilled field block in ``fld.need[0]``.
+    slot is free, or ``ST_NEED_FIELD`` with the unfilled field block recorded in ``fld.need``.
     Only voxels inside the grid count (the others are blocked and never opened).
     """
     nx, ny, nz = occ.shape
@@ -247,8 +251,9 @@ def neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, tx, ty, tz):
                 b, _ = V.block_of(occ, x, y, z)
                 if sslot[b] < 0 and not alloc_slot(sslot, alloc, stamp, bv, b):
                     return ST_NEED_SLOTS
-                if use_field and fld.slot[b] == V.FIELD_UNFILLED:
-                    fld.need[0] = b
+                if use_field and (fld.slot[b] == V.FIELD_UNFILLED or fld.slot[b] == V.FIELD_REQUESTED):
+                    fld.need[0] = 1
+                    fld.need[1] = b
                     return ST_NEED_FIELD
     return 0
 
@@ -287,7 +292,7 @@ def astar_kernel(
     (-1, expansion limit reached), ``ST_MORE`` (2): ``chunk`` expansions done, call
     again with the same arguments (and the returned heap) to continue;
     ``ST_NEED_FIELD`` (3) / ``ST_NEED_SLOTS`` (4): the next node's neighbourhood
-    needs a field block (``fld.need[0]``) or a search slot; fill or grow, then call
+    needs a field block (recorded in ``fld.need``) or a search slot; fill or grow, then call
     again.  The query's whole state lives in the arguments -- g, stamp, parent, the
     heap and ``state`` -- so the caller can check for signals between calls and a
     query that is abandoned leaves nothing inconsistent (the next one takes a new

@@ -114,8 +114,9 @@ class GridSearchSpace:
         dense layout.
     connectivity : {26, 18, 6}
     max_state_bytes : int, optional
-        Budget for the search state; a query that would pass it stops with status
-        ``"limit"`` and ``limit_reason == "memory"`` (default: no budget).
+        Budget for the search state plus the blocks of the query's field; a query that
+        would pass it stops with status ``"limit"`` and ``limit_reason == "memory"``
+        (default: no budget).
     """
 
     def __init__(self, grid: VoxelGrid, occupancy: V.Occupancy | np.ndarray, connectivity: int = 26,
@@ -139,8 +140,7 @@ class GridSearchSpace:
         self._gen = 0
         self._heap = (np.empty(1 << 16), np.empty(1 << 16, dtype=np.int64))
         self._octile = K.octile_constants(grid.resolution)
-        self._no_field = V.FieldView(np.full(1, V.FIELD_ZERO, dtype=np.int32), np.zeros(1, dtype=np.float32),
-                                     np.full(1, -1, dtype=np.int64))
+        self._no_field = V.ZERO_FIELD
 
     # ------------------------------------------------------------- state slots
     @property
@@ -148,13 +148,14 @@ class GridSearchSpace:
         """Bytes of search state allocated (slots x block voxels x 13)."""
         return int(self._alloc[K.A_CAP]) * self.block_voxels * STATE_BYTES_PER_VOXEL + self._sslot.nbytes
 
-    def _grow(self) -> bool:
-        """Double the slot capacity within the budget; False if the budget is spent."""
+    def _grow(self, other_bytes: int = 0) -> bool:
+        """Double the slot capacity within the budget (less ``other_bytes``); False if it is spent."""
         cap = int(self._alloc[K.A_CAP])
         n_blocks = len(self._sslot)
         new = min(max(2 * cap, 1 if self.block_voxels > 4096 else 64), n_blocks)
         if self.max_state_bytes is not None:
-            afford = (self.max_state_bytes - self._sslot.nbytes) // (self.block_voxels * STATE_BYTES_PER_VOXEL)
+            afford = ((self.max_state_bytes - other_bytes - self._sslot.nbytes)
+                      // (self.block_voxels * STATE_BYTES_PER_VOXEL))
             new = min(new, int(afford))
         if new <= cap:
             return False
@@ -252,14 +253,17 @@ class GridSearchSpace:
                 if status in (K.ST_FOUND, K.ST_NO_PATH, K.ST_LIMIT):
                     reason = "expansions" if status == K.ST_LIMIT else ""
                     break
+            field_bytes = int(getattr(source, "bytes", 0)) if source is not None else 0
             if status == K.ST_NEED_SLOTS:
-                if not self._grow():
+                if not self._grow(field_bytes):
                     status, reason = K.ST_LIMIT, "memory"
                     break
             elif status == K.ST_NEED_FIELD:
+                if self.max_state_bytes is not None and field_bytes + self.state_bytes > self.max_state_bytes:
+                    status, reason = K.ST_LIMIT, "memory"
+                    break
                 tf = time.perf_counter()
-                source.fill_blocks(np.array([int(fld.need[0])]))
-                fld.need[0] = -1
+                source.fill_blocks(V.needed_blocks(fld))
                 fill_s += time.perf_counter() - tf
                 fld = source.view()
         expanded = int(state[K.S_EXPANDED])
@@ -270,8 +274,9 @@ class GridSearchSpace:
             voxels = np.empty((0, 3), dtype=np.int64)
         dt = time.perf_counter() - t0
         name = {K.ST_FOUND: "found", K.ST_NO_PATH: "no_path", K.ST_LIMIT: "limit"}[int(status)]
+        field_bytes = int(getattr(source, "bytes", 0)) if source is not None else 0
         return SearchOutcome(name, float(goal_cost) if status == K.ST_FOUND else float("inf"), int(expanded),
-                             voxels, dt, reason, int(self._alloc[K.A_USED]), self.state_bytes, fill_s)
+                             voxels, dt, reason, int(self._alloc[K.A_USED]), self.state_bytes + field_bytes, fill_s)
 
     # ------------------------------------------------------------- validity
     def segment_free(self, p_m, q_m) -> bool:

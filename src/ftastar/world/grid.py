@@ -233,6 +233,50 @@ def available_memory_bytes() -> int:
     return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")  # pragma: no cover
 
 
+def process_rss_bytes() -> int:
+    """This process's resident memory now (bytes; 0 where /proc is missing)."""
+    try:
+        with open("/proc/self/statm") as fh:
+            import os
+
+            return int(fh.read().split()[1]) * os.sysconf("SC_PAGE_SIZE")
+    except (OSError, ValueError, IndexError):  # pragma: no cover - non-Linux
+        return 0
+
+
+#: Share of the available memory a run may use by default (``--max-memory``).
+DEFAULT_MEMORY_FRACTION = 0.8
+
+
+def parse_memory(text: str | float | int, field: str = "--max-memory") -> int:
+    """Bytes of a memory size: ``8G``, ``500M``, ``1.5GiB``, ``2e9`` (bytes) or ``60%`` (of the available).
+
+    Decimal and binary suffixes both mean powers of 1024 (K, M, G, T; an optional ``B``/``iB``).
+
+    Raises
+    ------
+    InputError
+        Naming ``field``, with what is allowed.
+    """
+    import re
+
+    s = str(text).strip()
+    m = re.fullmatch(r"([0-9]*\.?[0-9]+(?:[eE][+-]?[0-9]+)?)\s*(%|[kKmMgGtT]?)(?:i?[bB])?", s)
+    if not m:
+        raise InputError(field, f"must be a size such as 8G, 500M, 1.5GiB, 2e9 (bytes) or 60% of the available memory; "
+                                f"got {s!r}")
+    value = float(m.group(1))
+    unit = m.group(2).upper()
+    if unit == "%":
+        if not 0 < value <= 100:
+            raise InputError(field, f"a percentage must be in (0, 100]; got {s!r}")
+        return int(value / 100.0 * available_memory_bytes())
+    out = int(value * 1024 ** " KMGT".index(unit or " ")) if unit else int(value)
+    if out < 2**20:
+        raise InputError(field, f"must be at least 1M; got {s!r}")
+    return out
+
+
 def check_memory_bytes(need_bytes: float, field: str, what: str, fraction: float = 0.8) -> None:
     """Refuse a job whose estimated footprint exceeds ``fraction`` of free memory, before allocating.
 

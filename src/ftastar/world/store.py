@@ -28,7 +28,7 @@ import numpy as np
 
 from .grid import VoxelGrid
 from .obstacles import iter_blocks
-from .validity import EMPTY, EMPTY_EDGE, FULL, FieldView, Occupancy, dense_field_view
+from .validity import EMPTY, EMPTY_EDGE, FULL, FieldView, Occupancy, dense_field_view, need_array
 
 #: Voxels per block edge of the sparse layout (4096 voxels a block).
 BLOCK_EDGE = 16
@@ -60,6 +60,7 @@ class _Builder:
         on_edge = ex[:, None, None] | ey[None, :, None] | ez[None, None, :]
         self.slot = np.where(on_edge, EMPTY_EDGE, EMPTY).astype(np.int32).reshape(-1)
         self.data = np.zeros((0, self.bv), dtype=np.uint8)
+        self.on_edge = np.zeros(0, dtype=bool)  # per slot: the block holds voxels outside the grid
         self.used = 0
 
     def block_coords(self, bids: np.ndarray) -> np.ndarray:
@@ -89,13 +90,19 @@ class _Builder:
         new = (s == EMPTY) | (s == EMPTY_EDGE)
         if new.any():
             nb = bids[new]
+            edge = s[new] == EMPTY_EDGE
             need = self.used + len(nb)
             if need > len(self.data):
-                grown = np.zeros((max(need, 2 * len(self.data), 64), self.bv), dtype=np.uint8)
+                cap = max(need, 2 * len(self.data), 64)
+                grown = np.zeros((cap, self.bv), dtype=np.uint8)
                 grown[: self.used] = self.data[: self.used]
                 self.data = grown
+                self.on_edge = np.concatenate([self.on_edge[: self.used], np.zeros(cap - self.used, dtype=bool)])
             ids = np.arange(self.used, need, dtype=np.int32)
-            self.data[ids] = self.outside_template(nb)
+            self.data[ids] = 0
+            if edge.any():
+                self.data[ids[edge]] = self.outside_template(nb[edge])
+            self.on_edge[ids] = edge
             self.slot[nb] = ids
             self.used = need
             s = self.slot[bids]
@@ -133,9 +140,11 @@ class _Builder:
         stored = np.nonzero(self.slot >= 0)[0]
         owner[self.slot[stored]] = stored
         full = data.all(axis=1)
-        tmpl = self.outside_template(owner) if self.used else data
-        empty = (data == tmpl).all(axis=1)
-        on_edge = np.asarray(tmpl.any(axis=1))
+        on_edge = self.on_edge[: self.used]
+        empty = ~data.any(axis=1)  # interior blocks: all free
+        if on_edge.any():
+            e_ids = np.nonzero(on_edge)[0]
+            empty[e_ids] = (data[e_ids] == self.outside_template(owner[e_ids])).all(axis=1)
         keep = ~(full | empty)
         self.slot[owner[full]] = FULL
         self.slot[owner[empty & ~full]] = np.where(on_edge[empty & ~full], EMPTY_EDGE, EMPTY)
@@ -285,7 +294,7 @@ def blocks_of_dense(occ: Occupancy, grid: VoxelGrid, padded: np.ndarray) -> Fiel
     px, py, pz = grid.padded_shape
     full[:px, :py, :pz] = padded
     data = np.ascontiguousarray(full.reshape(nb[0], e, nb[1], e, nb[2], e).transpose(0, 2, 4, 1, 3, 5)).reshape(-1)
-    return FieldView(np.arange(nb[0] * nb[1] * nb[2], dtype=np.int32), data, np.full(1, -1, dtype=np.int64))
+    return FieldView(np.arange(nb[0] * nb[1] * nb[2], dtype=np.int32), data, need_array())
 
 
 def dense_field_from_blocks(occ: Occupancy, grid: VoxelGrid, view: FieldView) -> np.ndarray:

@@ -144,8 +144,9 @@ class FieldView(NamedTuple):
 
     ``slot[b] >= 0``: the block's values are ``data[slot * BV : (slot + 1) * BV]``;
     :data:`FIELD_ZERO`: the block is zero; :data:`FIELD_UNFILLED`: not computed yet
-    (a compiled reader records the block in ``need[0]`` and reads 0; its Python caller
-    fills the block and calls again, see :func:`ftastar.fields.safety.with_field_blocks`).
+    (a compiled reader reads 0 and records the block in ``need``: ``need[0]`` counts the
+    requests, ``need[1:]`` holds the first ones; its Python caller fills them and calls
+    again, see :func:`ftastar.fields.safety.with_field_blocks` and :func:`needed_blocks`).
     """
 
     slot: np.ndarray
@@ -155,12 +156,33 @@ class FieldView(NamedTuple):
 
 FIELD_UNFILLED = -1
 FIELD_ZERO = -2
+FIELD_REQUESTED = -3  # unfilled and already recorded in ``need`` by a compiled reader
+
+#: Unfilled blocks a compiled reader records before its caller fills them.
+NEED_CAPACITY = 4096
+
+
+def need_array() -> np.ndarray:
+    """A fresh request array for a :class:`FieldView` (``need[0]`` = 0 requests)."""
+    return np.zeros(1 + NEED_CAPACITY, dtype=np.int64)
+
+
+def needed_blocks(view: FieldView) -> np.ndarray:
+    """The distinct blocks a compiled reader asked for (and clears the requests).
+
+    Requested blocks beyond the capacity are set back to unfilled (the next pass asks again).
+    """
+    n = min(int(view.need[0]), NEED_CAPACITY)
+    out = np.unique(view.need[1:1 + n])
+    view.need[0] = 0
+    view.slot[view.slot == FIELD_REQUESTED] = FIELD_UNFILLED
+    return out
 
 
 def dense_field_view(field_padded: np.ndarray) -> FieldView:
     """The one-block :class:`FieldView` of a padded float32 array (a view)."""
     f = np.ascontiguousarray(field_padded, dtype=np.float32).reshape(-1)
-    return FieldView(np.zeros(1, dtype=np.int32), f, np.full(1, -1, dtype=np.int64))
+    return FieldView(np.zeros(1, dtype=np.int32), f, need_array())
 
 
 @njit(cache=True, inline="always")
@@ -170,7 +192,11 @@ def field_at_block(field, bv, b, loc):
     if s >= 0:
         return field.data[np.int64(s) * bv + loc]
     if s == FIELD_UNFILLED:
-        field.need[0] = b
+        field.slot[b] = FIELD_REQUESTED  # record each block once
+        c = field.need[0]
+        if c < field.need.shape[0] - 1:
+            field.need[1 + c] = b
+        field.need[0] = c + 1
     return np.float32(0.0)
 
 
@@ -316,7 +342,7 @@ def _traverse(occ, p, q, field, mode, out):
 # read-only constants frozen into the compiled callers (no allocation per call)
 #: A field that is zero everywhere (for traversals and pruning that read no field).
 ZERO_FIELD = FieldView(np.full(1, FIELD_ZERO, dtype=np.int32), np.zeros(1, dtype=np.float32),
-                       np.full(1, -1, dtype=np.int64))
+                       np.zeros(1 + NEED_CAPACITY, dtype=np.int64))
 _NO_FIELD = ZERO_FIELD
 _NO_OUT = np.zeros((0, 3), dtype=np.int64)
 
@@ -343,7 +369,7 @@ def segment_max(field, occ, p, q):
 
     The voxels are those :func:`segment_free` checks (the same traversal); voxels
     outside the grid are skipped.  ``-inf`` if the segment lies wholly outside.  An
-    unfilled block reads 0 and is recorded in ``field.need[0]``.
+    unfilled block reads 0 and is recorded in ``field.need``.
     """
     _, acc, _ = _traverse(occ, p, q, field, _MODE_MAX, _NO_OUT)
     return acc

@@ -48,12 +48,15 @@ class WorldCaches:
         Fraction of free voxels in the inflated grid (sampling planners size their trees by it).
     max_state_bytes : int or None
         Budget for each search space's state (``--max-memory``); None = no budget.
+    max_memory_bytes : int or None
+        The whole process's cap the search budget was derived from (for messages).
     """
 
     safety_field: object | None = None
     search_spaces: dict = field(default_factory=dict)
     free_fraction: float | None = None
     max_state_bytes: int | None = None
+    max_memory_bytes: int | None = None
 
     def clear(self) -> None:
         """Release everything (the next use rebuilds it)."""

@@ -12,12 +12,16 @@ import math
 import numpy as np
 from numba import njit
 
+from ...numba_cache import key_cache_on_sources
 from ..dubins import (
     TWO_PI,
     mod2pi,
     words_core,
 )
 from .model import PITCH_SLACK, PRE_TURN_STRIDE
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("kernels.py", "../dubins.py"))
 
 # --------------------------------------------------------------------------
 # compiled search for the vana_owen model
