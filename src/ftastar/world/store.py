@@ -141,7 +141,7 @@ class _Builder:
         owner[self.slot[stored]] = stored
         full = data.all(axis=1)
         on_edge = self.on_edge[: self.used]
-        empty = ~data.any(axis=1)  # interior blocks: all free
+        empty = np.asarray(~data.any(axis=1))  # interior blocks: all free
         if on_edge.any():
             e_ids = np.nonzero(on_edge)[0]
             empty[e_ids] = (data[e_ids] == self.outside_template(owner[e_ids])).all(axis=1)
