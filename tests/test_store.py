@@ -151,7 +151,9 @@ def test_grid_planners_give_the_dense_answer_on_200_generated_worlds():
     """The issue's acceptance: >= 200 generated worlds, every grid planner, cost equal to 1e-9."""
     compared = 0
     for seed in range(200):
-        sc = _generated(1000 + seed, obstacles=10 + seed % 40, size=[80.0 + seed % 7, 64.0, 40.0 + seed % 5])
+        # small worlds (odd sizes: partial edge blocks), unchecked: a world without a path compares too
+        sc = _generated(1000 + seed, obstacles=6 + seed % 25, size=[50.0 + seed % 7, 40.0, 28.0 + seed % 5],
+                        size_range=[2.0, 8.0], check="none")
         d, s = _pair(sc)
         for planner in [*GRID_PLANNERS, "ft-astar-risk"]:
             _same_plan(run(d, planner), run(s, planner))
