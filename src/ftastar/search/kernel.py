@@ -231,6 +231,15 @@ def _tiled_coords(occ, node, bv):
     return bx * bx_ + lx, by * by_ + ly, bz * bz_ + lz, b, loc, lx, ly, lz
 
 
+@njit(cache=True, inline="always")
+def _field_ready(fld, bv, b, loc):
+    """A field value of a block known to be filled (read only: no request bookkeeping in the loop)."""
+    s = fld.slot[b]
+    if s >= 0:
+        return fld.data[np.int64(s) * bv + loc]
+    return np.float32(0.0)
+
+
 @njit(cache=True)
 def neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, tx, ty, tz):
     """Make sure every block of the 27-neighbourhood of tiled (tx, ty, tz) can be searched.
@@ -313,6 +322,8 @@ def astar_kernel(
     use_field = cost_mode != COST_DISTANCE
     gx_, gy_, gz_, _, _, _, _, _ = _tiled_coords(occ, goal, bv)
     all27 = (1 << 27) - 1
+    _, nby, nbz = occ.nblocks
+    multi = occ.slot.shape[0] > 1  # the dense layout is one block: no block arithmetic
 
     if state[S_STARTED] == 0:
         sx, sy, sz, sb, sl, _, _, _ = _tiled_coords(occ, start, bv)
@@ -337,19 +348,34 @@ def astar_kernel(
             state[S_EXPANDED] = expanded
             return ST_MORE, 0.0, heap_k, heap_n
         u = heap_n[0]
-        ux, uy, uz, ub, ul, lx, ly, lz = _tiled_coords(occ, u, bv)
+        # the closed test first: a stale heap entry costs one division, not a coordinate decode
+        ub = u // bv if multi else 0
+        ul = u - ub * bv
         us = np.int64(sslot[ub]) * bv
         ui = us + ul
         closed = stamp[ui] == closed_s
-        ob = occ.slot[ub]
-        fast = (0 < lx < bx_ - 1 and 0 < ly < by_ - 1 and 0 < lz < bz_ - 1
-                and (ob >= 0 or ob == V.EMPTY))
-        if not closed and not fast:
-            st = neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, ux, uy, uz)
-            if st != 0:
-                state[S_SIZE] = size
-                state[S_EXPANDED] = expanded
-                return st, 0.0, heap_k, heap_n
+        if not closed:
+            lz = ul % bz_
+            t = ul // bz_
+            ly = t % by_
+            lx = t // by_
+            if multi:
+                bz = ub % nbz
+                t = ub // nbz
+                ux = (t // nby) * bx_ + lx
+                uy = (t % nby) * by_ + ly
+                uz = bz * bz_ + lz
+            else:
+                ux, uy, uz = lx, ly, lz
+            ob = occ.slot[ub]
+            fast = (0 < lx < bx_ - 1 and 0 < ly < by_ - 1 and 0 < lz < bz_ - 1
+                    and (ob >= 0 or ob == V.EMPTY))
+            if not fast:
+                st = neighbourhood_ready(occ, fld, use_field, sslot, alloc, stamp, ux, uy, uz)
+                if st != 0:
+                    state[S_SIZE] = size
+                    state[S_EXPANDED] = expanded
+                    return st, 0.0, heap_k, heap_n
         size -= 1
         if size > 0:  # move the last entry to the root and sift it down
             lk = heap_k[size]
@@ -393,7 +419,7 @@ def astar_kernel(
                         free |= 1 << b
         else:
             free = V.free_mask27(occ, ux, uy, uz)
-        eu = V.field_at_block(fld, bv, ub, ul) if use_field else 0.0
+        eu = _field_ready(fld, bv, ub, ul) if use_field else 0.0
         for m in range(n_moves):
             bm = boxmask[m]
             if (free & bm) != bm:
@@ -411,7 +437,7 @@ def astar_kernel(
             sv = stamp[vi]
             if sv == closed_s:
                 continue
-            ev = V.field_at_block(fld, bv, vb, vl) if use_field else 0.0
+            ev = _field_ready(fld, bv, vb, vl) if use_field else 0.0
             if cost_mode == COST_DISTANCE:
                 ng = gu + lengths[m]
             elif cost_mode == COST_RISK:
