@@ -355,3 +355,28 @@ def test_juan_de_fuca_improved_ft_astar_keeps_altitude_on_every_sample():
     o = result_json(setup, res, m, with_samples=False)
     assert o["min_altitude_m"] == pytest.approx(w.terrain.path_report(S)["min_altitude_m"])
     assert o["min_altitude_m"] >= tspec.min_altitude_m and len(o["samples_latlon"]) <= 2001
+
+
+def test_compiled_bilinear_equals_the_numpy_expression():
+    """The compiled metric-grid bilinear (footprint maxima, the terrain's distance) equals numpy's, bit for bit."""
+    from ftastar.world.terrain.projection import bilinear_metric
+
+    rng = np.random.default_rng(0)
+    E = rng.normal(size=(61, 47)) * 10 - 50
+    dx, dy = 2.0, 2.5
+    xmax, ymax = 60 * dx, 46 * dy
+    # random points, points outside (clamped) and every node exactly
+    x = np.concatenate([rng.uniform(-10, xmax + 10, 20000), np.repeat(np.arange(61) * dx, 47)])
+    y = np.concatenate([rng.uniform(-10, ymax + 10, 20000), np.tile(np.arange(47) * dy, 61)])
+    fx = np.clip(x, 0.0, xmax) / dx
+    fy = np.clip(y, 0.0, ymax) / dy
+    i = np.clip(np.floor(fx).astype(np.int64), 0, 59)
+    j = np.clip(np.floor(fy).astype(np.int64), 0, 45)
+    t, s = fx - i, fy - j
+    f00, f10, f01, f11 = E[i, j], E[i + 1, j], E[i, j + 1], E[i + 1, j + 1]
+    ref = ((1 - t) * (1 - s) * f00 + t * (1 - s) * f10 + (1 - t) * s * f01 + t * s * f11,
+           ((1 - s) * (f10 - f00) + s * (f11 - f01)) / dx, ((1 - t) * (f01 - f00) + t * (f11 - f10)) / dy)
+    got = bilinear_metric(E, dx, dy, xmax, ymax, x, y)
+    for r, g in zip(ref, got):
+        assert np.array_equal(r, g)
+    assert np.array_equal(got[0][20000:], E.reshape(-1))  # at the nodes: the node values

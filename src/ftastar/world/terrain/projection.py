@@ -12,6 +12,7 @@ import math
 from dataclasses import dataclass, field
 
 import numpy as np
+from numba import njit
 
 from ...errors import InputError
 from ..grid import bytes_per_voxel, check_memory_bytes
@@ -23,6 +24,36 @@ TERRAIN_BYTES_PER_COLUMN = 400
 
 
 # ====================================================================== bathymetry
+@njit(cache=True)
+def bilinear_metric(E, dx, dy, x_max, y_max, x, y):
+    """Bilinear value and gradient on the regular metric grid ``E`` (nodes at i*dx, j*dy), clamped.
+
+    Compiled for the footprint maxima over every column; the arithmetic is the numpy
+    expression's, term for term (no fast-math), so the values are the same.
+    """
+    nx = E.shape[0] - 1
+    ny = E.shape[1] - 1
+    n = x.shape[0]
+    val = np.empty(n)
+    gx = np.empty(n)
+    gy = np.empty(n)
+    for k in range(n):
+        fx = min(max(x[k], 0.0), x_max) / dx
+        fy = min(max(y[k], 0.0), y_max) / dy
+        i = min(max(int(np.floor(fx)), 0), nx - 1)
+        j = min(max(int(np.floor(fy)), 0), ny - 1)
+        t = fx - i
+        s = fy - j
+        f00 = E[i, j]
+        f10 = E[i + 1, j]
+        f01 = E[i, j + 1]
+        f11 = E[i + 1, j + 1]
+        val[k] = (1 - t) * (1 - s) * f00 + t * (1 - s) * f10 + (1 - t) * s * f01 + t * s * f11
+        gx[k] = ((1 - s) * (f10 - f00) + s * (f11 - f01)) / dx
+        gy[k] = ((1 - t) * (f01 - f00) + t * (f11 - f10)) / dy
+    return val, gx, gy
+
+
 def _bilinear_rect(u: np.ndarray, v: np.ndarray, F: np.ndarray, qu, qv) -> np.ndarray:
     """Bilinear interpolation on a rectilinear grid (queries clamped to the grid)."""
     qu = np.clip(qu, u[0], u[-1])
@@ -141,23 +172,13 @@ class Bathymetry:
 
     def seabed_and_gradient(self, x, y):
         """Metric-grid bilinear elevation and its gradient ``(s, ds/dx, ds/dy)``."""
-        x = np.asarray(x, dtype=np.float64)
-        y = np.asarray(y, dtype=np.float64)
-        dx = self.x_m[1] - self.x_m[0]
-        dy = self.y_m[1] - self.y_m[0]
-        nx, ny = len(self.x_m) - 1, len(self.y_m) - 1
-        fx = np.clip(x, 0.0, self.x_m[-1]) / dx
-        fy = np.clip(y, 0.0, self.y_m[-1]) / dy
-        i = np.clip(np.floor(fx).astype(np.int64), 0, nx - 1)
-        j = np.clip(np.floor(fy).astype(np.int64), 0, ny - 1)
-        t = fx - i
-        s = fy - j
-        E = self.elevation_m
-        f00, f10, f01, f11 = E[i, j], E[i + 1, j], E[i, j + 1], E[i + 1, j + 1]
-        val = (1 - t) * (1 - s) * f00 + t * (1 - s) * f10 + (1 - t) * s * f01 + t * s * f11
-        gx = ((1 - s) * (f10 - f00) + s * (f11 - f01)) / dx
-        gy = ((1 - t) * (f01 - f00) + t * (f11 - f10)) / dy
-        return val, gx, gy
+        xb, yb = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+        dx = float(self.x_m[1] - self.x_m[0])
+        dy = float(self.y_m[1] - self.y_m[0])
+        E = np.ascontiguousarray(self.elevation_m, dtype=np.float64)
+        val, gx, gy = bilinear_metric(E, dx, dy, float(self.x_m[-1]), float(self.y_m[-1]),
+                                       np.ascontiguousarray(xb).ravel(), np.ascontiguousarray(yb).ravel())
+        return val.reshape(xb.shape), gx.reshape(xb.shape), gy.reshape(xb.shape)
 
     # ------------------------------------------------------------ footprints
     def footprint_max(self, xe: np.ndarray, ye: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
