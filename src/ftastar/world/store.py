@@ -260,20 +260,27 @@ def build_block_occupancy(grid: VoxelGrid, obstacles, inflate_m: float, terrain=
                      tuple(int(v) for v in b.nb))  # type: ignore[arg-type]
 
 
+def _scatter_blocks(occ: Occupancy, grid: VoxelGrid, slot: np.ndarray, data: np.ndarray, dtype,
+                    full_value=None) -> np.ndarray:
+    """Stored blocks (``slot >= 0``) placed in a padded dense array; ``FULL`` blocks get ``full_value``."""
+    e = occ.block[0]
+    nb = occ.nblocks
+    slot = slot.reshape(nb)
+    out = np.zeros((nb[0] * e, nb[1] * e, nb[2] * e), dtype=dtype)
+    view = out.reshape(nb[0], e, nb[1], e, nb[2], e).transpose(0, 2, 4, 1, 3, 5)  # (bx, by, bz, lx, ly, lz)
+    if full_value is not None:
+        view[slot == FULL] = full_value
+    stored = np.nonzero(slot >= 0)
+    view[stored] = data.reshape(-1, e, e, e)[slot[stored]]
+    px, py, pz = grid.padded_shape
+    return np.ascontiguousarray(out[:px, :py, :pz])
+
+
 def dense_from_blocks(occ: Occupancy, grid: VoxelGrid) -> np.ndarray:
     """The padded dense uint8 array of an occupancy (for oracles, plots and small worlds)."""
     if occ.nblocks == (1, 1, 1):
         return occ.data.reshape(grid.padded_shape)
-    e = occ.block[0]
-    nb = occ.nblocks
-    slot = occ.slot.reshape(nb)
-    out = np.zeros((nb[0] * e, nb[1] * e, nb[2] * e), dtype=np.uint8)
-    view = out.reshape(nb[0], e, nb[1], e, nb[2], e).transpose(0, 2, 4, 1, 3, 5)  # (bx, by, bz, lx, ly, lz)
-    view[slot == FULL] = 1
-    stored = np.nonzero(slot >= 0)
-    view[stored] = occ.data.reshape(-1, e, e, e)[slot[stored]]
-    px, py, pz = grid.padded_shape
-    dense = np.ascontiguousarray(out[:px, :py, :pz])
+    dense = _scatter_blocks(occ, grid, occ.slot, occ.data, np.uint8, full_value=1)
     # the padding layer is blocked in both layouts (EMPTY_EDGE blocks do not store it)
     dense[0] = 1
     dense[-1] = 1
@@ -301,15 +308,7 @@ def dense_field_from_blocks(occ: Occupancy, grid: VoxelGrid, view: FieldView) ->
     """The padded dense float32 array of a block field (unfilled and zero blocks read 0)."""
     if occ.nblocks == (1, 1, 1):
         return view.data.reshape(grid.padded_shape)
-    e = occ.block[0]
-    nb = occ.nblocks
-    slot = view.slot.reshape(nb)
-    out = np.zeros((nb[0] * e, nb[1] * e, nb[2] * e), dtype=np.float32)
-    blocks = out.reshape(nb[0], e, nb[1], e, nb[2], e).transpose(0, 2, 4, 1, 3, 5)
-    stored = np.nonzero(slot >= 0)
-    blocks[stored] = view.data.reshape(-1, e, e, e)[slot[stored]]
-    px, py, pz = grid.padded_shape
-    return np.ascontiguousarray(out[:px, :py, :pz])
+    return _scatter_blocks(occ, grid, view.slot, view.data, np.float32)
 
 
 def stored_bytes(occ: Occupancy) -> int:
