@@ -139,7 +139,7 @@ def test_grid_planners_give_the_dense_answer_on_paper_8_10(name, planner):
     _same_plan(run(d, planner), run(s, planner))
 
 
-@pytest.mark.parametrize("seed", range(6))
+@pytest.mark.parametrize("seed", [0, *(pytest.param(k, marks=pytest.mark.slow) for k in range(1, 6))])
 def test_grid_planners_give_the_dense_answer_on_generated_worlds(seed):
     d, s = _pair(_generated(100 + seed, obstacles=20 + 5 * seed))
     for planner in [*GRID_PLANNERS, "ft-astar-risk"]:
@@ -162,6 +162,7 @@ def test_grid_planners_give_the_dense_answer_on_200_generated_worlds():
 
 
 # ------------------------------------------------------------------ search state
+@pytest.mark.slow
 def test_search_state_is_reused_and_follows_the_touched_blocks():
     _, s = _pair(load_scenario("paper-10"))
     r1, m1 = run(s, "astar")
