@@ -211,3 +211,10 @@ def test_nan_heights_are_land_not_a_crash(tmp_path):
     proc = plan(tmp_path, _terrain_case(tmp_path, src))
     msg = assert_contract(proc, 2, names="start", out_dir=tmp_path)
     assert "land" in msg
+
+
+@pytest.mark.parametrize("storage", ["fast", "", 3])
+def test_bad_world_storage_is_one_line_naming_it(tmp_path, storage):
+    proc = plan(tmp_path, write_yaml(tmp_path, scenario(world={"storage": storage})))
+    msg = assert_contract(proc, 2, names="world.storage", out_dir=tmp_path)
+    assert "sparse" in msg and "dense" in msg  # what is allowed

@@ -127,9 +127,9 @@ class GridSearchSpace:
         self.occupancy = occupancy
         self.connectivity = connectivity
         self.max_state_bytes = max_state_bytes
-        _, self.deltas, self.lengths, self.boxmask, self.loff27 = K.move_tables(
+        # in-block offsets of each move and of the 27-neighbourhood (the block is the padded grid when dense)
+        self.loffm, self.deltas, self.lengths, self.boxmask, self.loff27 = K.move_tables(
             occupancy.block, grid.resolution, connectivity)
-        self.loffm, _, _, _, _ = K.move_tables(occupancy.block, grid.resolution, connectivity)
         self.block_voxels = int(np.prod(occupancy.block))
         n_blocks = int(np.prod(occupancy.nblocks))
         self._sslot = np.full(n_blocks, -1, dtype=np.int32)
@@ -192,10 +192,6 @@ class GridSearchSpace:
         b = int(np.ravel_multi_index(tuple(t // e), nb))
         loc = int(np.ravel_multi_index(tuple(t % e), tuple(int(v) for v in e)))
         return b * self.block_voxels + loc
-
-    def is_free_voxel(self, ijk) -> np.ndarray:
-        v = np.atleast_2d(np.asarray(ijk, dtype=np.int64))
-        return np.array([not V.voxel_blocked(self.occupancy, int(a), int(b), int(c)) for a, b, c in v])
 
     def search(
         self,
