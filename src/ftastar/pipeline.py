@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -110,7 +111,9 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: in
     start_in, goal_in = (sc.start, sc.goal) if terrain is None else terrain.resolve_endpoints(sc)
     start = world.check_endpoint("start", start_in)
     goal = world.check_endpoint("goal", goal_in)
-    problem = PlanningProblem(world, start, goal, limits, sc.name, seed)
+    problem = PlanningProblem(world, start, goal, limits, sc.name, seed,
+                              None if sc.start_heading_deg is None else math.radians(sc.start_heading_deg),
+                              None if sc.goal_heading_deg is None else math.radians(sc.goal_heading_deg))
     if max_memory_bytes is not None:
         world.caches.max_memory_bytes = int(max_memory_bytes)
         world.caches.max_state_bytes = max(0, int(max_memory_bytes) - process_rss_bytes())

@@ -39,7 +39,11 @@ class Limits:
 
 @dataclass
 class PlanningProblem:
-    """A query: world, start and goal (metres), vehicle limits, seed."""
+    """A query: world, start and goal (metres), vehicle limits, seed, optional start/goal headings.
+
+    ``start_heading_rad`` / ``goal_heading_rad`` (from +x, counter-clockwise; None = free) are
+    honoured by the kinodynamic planners; the grid planners and their smoothing ignore them.
+    """
 
     world: Any
     start_m: np.ndarray
@@ -47,6 +51,8 @@ class PlanningProblem:
     limits: Limits = field(default_factory=Limits)
     name: str = ""
     seed: int = 0
+    start_heading_rad: float | None = None
+    goal_heading_rad: float | None = None
 
     def __post_init__(self):
         self.start_m = np.asarray(self.start_m, dtype=np.float64)

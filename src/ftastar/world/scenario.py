@@ -199,10 +199,21 @@ class Scenario(_Strict):
     goal: Vec3 | None = None
     start_latlon: Vec3 | None = None  # lat (deg), lon (deg), depth (m, positive down)
     goal_latlon: Vec3 | None = None
+    #: heading at the start / required heading at the goal, degrees from +x counter-clockwise
+    #: (null: free); honoured by the kinodynamic planners (hybrid-ft-astar, ompl-kino:*)
+    start_heading_deg: float | None = None
+    goal_heading_deg: float | None = None
     vehicle: VehicleSpec = Field(default_factory=VehicleSpec)
     planner: PlannerSpec = Field(default_factory=PlannerSpec)
     source_path: str | None = Field(default=None, exclude=True)
     _c = field_validator("start", "goal", "start_latlon", "goal_latlon")(_finite)
+
+    @field_validator("start_heading_deg", "goal_heading_deg")
+    @classmethod
+    def _heading(cls, v):
+        if v is not None and not math.isfinite(v):
+            raise ValueError(f"must be a finite angle in degrees (got {v!r})")
+        return v
 
     @model_validator(mode="after")
     def _endpoints(self):
@@ -213,7 +224,11 @@ class Scenario(_Strict):
 
     def content_hash(self) -> str:
         """Stable hash of the scenario content (for result stores)."""
-        blob = json.dumps(self.model_dump(mode="json"), sort_keys=True).encode()
+        d = self.model_dump(mode="json")
+        for k in ("start_heading_deg", "goal_heading_deg"):  # unset headings keep the older hashes
+            if d.get(k) is None:
+                d.pop(k, None)
+        blob = json.dumps(d, sort_keys=True).encode()
         return hashlib.sha256(blob).hexdigest()[:16]
 
 
