@@ -232,6 +232,54 @@ def safety_at_points(world, params: SafetyFieldParams, motion: Motion, points_m)
     return out
 
 
+def cell_bounds(world, params: SafetyFieldParams, motion: Motion, origin_m, cell_m, shape) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds of the field over each cell of a coarse grid (float32 arrays of ``shape``).
+
+    Cell ``(i, j, k)`` is the box ``origin + [i, i+1) * cell`` (clipped to the world by the caller).
+    The surface-form field is a sum (or max) of ``g(d) = A exp(-d^2 / 2 sigma'^2)`` of each source's
+    distance ``d``; a distance moves by at most the cell's half-diagonal ``r`` inside a cell, so
+    ``g(d_centre + r)`` bounds a source's share from below (zero under the cut-off, as in the field)
+    and ``g(d_centre - r)`` from above.  A voxel map's share is bounded by 0 and ``A``.  The centre
+    form gets the trivial bounds 0 and the sum of amplitudes.
+    """
+    origin = np.asarray(origin_m, dtype=np.float64)
+    cell = np.asarray(cell_m, dtype=np.float64)
+    shape = tuple(int(n) for n in shape)
+    sigma = dynamic_sigma(params, motion)
+    dcut = cutoff_distance(params, sigma)
+    A = params.amplitude
+    floor = params.cutoff * A
+    r = 0.5 * float(np.linalg.norm(cell))
+    lo_e = np.zeros(shape, dtype=np.float32)
+    hi_e = np.zeros(shape, dtype=np.float32)
+    sources = _field_sources(world)
+    if params.form != "surface":
+        hi_e += np.float32(A * (len(sources) + (world.voxel_map is not None)))
+        return lo_e, hi_e
+    for ob in sources:
+        a, b = ob.aabb()
+        i0 = np.clip(np.floor((a - dcut - r - origin) / cell).astype(np.int64), 0, shape)
+        i1 = np.clip(np.ceil((b + dcut + r - origin) / cell).astype(np.int64) + 1, 0, shape)
+        if np.any(i1 <= i0):
+            continue
+        c = [origin[ax] + (np.arange(i0[ax], i1[ax]) + 0.5) * cell[ax] for ax in range(3)]
+        d = ob.signed_distance(c[0][:, None, None], c[1][None, :, None], c[2][None, None, :])
+        d = np.broadcast_to(d, (len(c[0]), len(c[1]), len(c[2])))
+        emin = gaussian(d + r, sigma, A)
+        emin[emin < floor] = 0.0
+        emax = gaussian(d - r, sigma, A)
+        box = tuple(slice(i0[ax], i1[ax]) for ax in range(3))
+        if params.combine == "sum":
+            lo_e[box] += emin.astype(np.float32)
+            hi_e[box] += emax.astype(np.float32)
+        else:
+            np.maximum(lo_e[box], emin.astype(np.float32), out=lo_e[box])
+            np.maximum(hi_e[box], emax.astype(np.float32), out=hi_e[box])
+    if world.voxel_map is not None:
+        hi_e = hi_e + np.float32(A) if params.combine == "sum" else np.maximum(hi_e, np.float32(A))
+    return lo_e, hi_e
+
+
 class SafetyField:
     """A unit-amplitude safety field in a world's blocks, filled where a search looks.
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
@@ -87,3 +88,18 @@ class BudgetedPlanner(Configurable):
 
 __all__ = ["MAX_TIME", "SEED", "BudgetedPlanner", "budget_spent", "endpoints_problem", "free_fraction",
            "max_iterations", "resolve_seed", "zero_length_result"]
+
+
+def flight_profiles(problem: PlanningProblem, turning_radius_m: float | None = None,
+                    pitch_limit_deg: float | None = None) -> list[tuple[float, float, float]]:
+    """(speed m/s, turning radius m, climb limit rad) to try: cruise first, then the vehicle's slower profiles.
+
+    An override of the turning radius or the climb limit gives that one profile only.
+    """
+    lim = problem.limits
+    rho = turning_radius_m or lim.turning_radius_m
+    pitch = math.radians(pitch_limit_deg) if pitch_limit_deg else lim.max_pitch_rad
+    out = [(lim.cruise_speed_m_s, rho, pitch)]
+    if turning_radius_m is None and pitch_limit_deg is None:
+        out += [tuple(p) for p in lim.slow_profiles]
+    return out

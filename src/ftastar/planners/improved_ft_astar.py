@@ -9,7 +9,7 @@ from ..errors import InputError
 from ..path.prune import prune_waypoints
 from ..path.smooth import dubins_smooth
 from .base import PlanningProblem, PlanResult
-from .common import zero_length_result
+from .common import flight_profiles, zero_length_result
 from .ft_astar import (
     AMPLITUDE,
     FIELD,
@@ -90,16 +90,6 @@ class ImprovedFTAStarPlanner(Configurable):
                 res.message = f"{first.message}; risk-weighted fallback: {res.message}"
         return res
 
-    def _profiles(self, problem: PlanningProblem) -> list[tuple[float, float, float]]:
-        """(speed, turning radius, climb limit) to try: cruise first, then the vehicle's slower profiles."""
-        lim = problem.limits
-        rho = self.turning_radius_m or lim.turning_radius_m
-        pitch = math.radians(self.pitch_limit_deg) if self.pitch_limit_deg else lim.max_pitch_rad
-        out = [(lim.cruise_speed_m_s, rho, pitch)]
-        if self.turning_radius_m is None and self.pitch_limit_deg is None:
-            out += [tuple(p) for p in lim.slow_profiles]
-        return out
-
     def _plan_with(self, searcher: FTAStarPlanner | FTAStarRiskPlanner, problem: PlanningProblem,
                    mode: str) -> PlanResult:
         base = searcher.search(problem, self.name)
@@ -117,7 +107,7 @@ class ImprovedFTAStarPlanner(Configurable):
         pruned = raw[keep]
         t2 = time.perf_counter()
         failures = []
-        for speed, rho, pitch in self._profiles(problem):
+        for speed, rho, pitch in flight_profiles(problem, self.turning_radius_m, self.pitch_limit_deg):
             sm = dubins_smooth(problem.world, pruned, raw, keep, rho, pitch, self.sample_step_m,
                                self.max_refinements, self.dubins_model)
             if sm.ok:

@@ -39,6 +39,7 @@ BUILTIN_MODULES = (
     "ftastar.planners.improved_ft_astar",
     "ftastar.planners.rrt",
     "ftastar.planners.aco",
+    "ftastar.planners.hybrid_ft_astar",
 )
 
 

@@ -46,6 +46,9 @@ class WorldCaches:
         Search spaces by connectivity (:func:`ftastar.search.space_for`).
     free_fraction : float or None
         Fraction of free voxels in the inflated grid (sampling planners size their trees by it).
+    goal_heuristic : tuple or None
+        ``(key, value)``: the last goal-dependent heuristic table a planner built for this world
+        (``hybrid-ft-astar``'s obstacle-aware cost-to-go), reused while the key matches.
     max_state_bytes : int or None
         Budget for each search space's state (``--max-memory``); None = no budget.
     max_memory_bytes : int or None
@@ -55,6 +58,7 @@ class WorldCaches:
     safety_field: object | None = None
     search_spaces: dict = field(default_factory=dict)
     free_fraction: float | None = None
+    goal_heuristic: tuple | None = None
     max_state_bytes: int | None = None
     max_memory_bytes: int | None = None
 
@@ -63,6 +67,7 @@ class WorldCaches:
         self.safety_field = None
         self.search_spaces.clear()
         self.free_fraction = None
+        self.goal_heuristic = None
 
 
 @dataclass
