@@ -99,6 +99,12 @@ CASES = [
     ("track-max-memory-negative", lambda d, s: ["track", s, "--max-memory", "-1G"], "--max-memory"),
     ("voxelbench-limit-negative", lambda d, s: ["voxelbench", "m.3dmap", "m.3dscen", "--limit", "-1"], "--limit"),
     ("voxelbench-stride-zero", lambda d, s: ["voxelbench", "m.3dmap", "m.3dscen", "--stride", "0"], "--stride"),
+    ("hybrid-heading-bins-zero", lambda d, s: ["plan", s, "--planner", "hybrid-ft-astar", "--param", "heading_bins=0"],
+     "planner.heading_bins"),
+    ("hybrid-primitive-length-zero", lambda d, s: ["plan", s, "--planner", "hybrid-ft-astar", "--param",
+                                                   "primitive_length_m=0"], "planner.primitive_length_m"),
+    ("hybrid-primitive-too-short", lambda d, s: ["plan", s, "--planner", "hybrid-ft-astar", "--param",
+                                                 "primitive_length_m=0.05"], "planner.primitive_length_m"),
 ]
 
 
@@ -207,3 +213,16 @@ def test_memory_cap_stops_the_search_with_exit_3_and_says_how_far_it_got(tmp_pat
     out = proc.stdout.decode()
     assert b"Traceback" not in proc.stderr
     assert "memory limit" in out and "expansions" in out and "--max-memory" in out
+
+
+def test_goal_heading_needing_a_loop_larger_than_the_world_is_exit_3_and_says_why(tmp_path):
+    """A tiny world where the vehicle cannot turn: a normal 'no path' (exit 3, one line), not a crash."""
+    sc = {"name": "pen", "world": {"size": [30, 14, 8], "resolution": 1.0, "obstacles": []},
+          "start": [6, 7, 4], "goal": [24, 7, 4], "goal_heading_deg": 180.0, "vehicle": {"model": "px210"}}
+    p = tmp_path / "pen.yaml"
+    p.write_text(yaml.safe_dump(sc))
+    proc = run_cli(["plan", str(p), "--planner", "hybrid-ft-astar", "--param", "heading_bins=16"], cwd=tmp_path)
+    assert proc.returncode == 3, proc.stderr
+    assert b"Traceback" not in proc.stderr
+    out = proc.stdout.decode() + proc.stderr.decode()
+    assert "no flyable path" in out and "turning radius" in out

@@ -118,9 +118,15 @@ def test_parameters_are_honoured(small_setup):
 
 def test_fallback_runs_with_search_parameters_given(small_setup):
     # an impossible turning radius: the paper path cannot be smoothed, so the fallback must run
-    res = make_planner("improved-ft-astar", amplitude=10, turning_radius_m=400.0).plan(small_setup.problem)
+    res = make_planner("improved-ft-astar", amplitude=10, turning_radius_m=400.0,
+                       kinodynamic_fallback=False).plan(small_setup.problem)
     assert res.status == "failed"
     assert "paper_search_failure" in res.stats and "risk-weighted fallback" in res.message
+    # the kinodynamic fallback then searches the vehicle's own state space, and reports why it too found nothing
+    res = make_planner("improved-ft-astar", amplitude=10, turning_radius_m=400.0,
+                       kinodynamic_max_time_s=20.0).plan(small_setup.problem)
+    assert res.status in ("no_path", "limit") and res.stats["search_used"] == "hybrid"
+    assert "risk-weighted fallback" in res.message and "kinodynamic fallback (hybrid-ft-astar)" in res.message
     off = make_planner("improved-ft-astar", amplitude=10, turning_radius_m=400.0, fallback=False)
     assert "paper_search_failure" not in off.plan(small_setup.problem).stats
 

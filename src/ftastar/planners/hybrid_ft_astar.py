@@ -34,7 +34,7 @@ from ..search.hybrid import BYTES_PER_STATE, HybridOutcome, Lattice, hybrid_sear
 from ..world import validity as V
 from .base import PlanningProblem, PlanResult
 from .common import flight_profiles, zero_length_result
-from .ft_astar import FIELD, LAM, field_params_from, field_stats, problem_field
+from .ft_astar import FIELD, field_params_from, field_stats, problem_field
 from .params import MAX_EXPANSIONS, Configurable, Param, ParamSet
 from .registry import register
 
@@ -65,7 +65,9 @@ class HybridFTAStarPlanner(Configurable):
               lo_open=True, optional=True),
         Param("steer_levels", "int", 3, "turn rates per primitive family: 3 (left, straight, right) or 5 "
               "(with half turns)", choices=(3, 5)),
-        Param("heuristic_weight", "float", 1.0, "weighted-A* factor on the heuristic (1 = admissible)", lo=1.0),
+        Param("heuristic_weight", "float", 1.2, "weighted-A* factor on the heuristic (1 = no inflation; the cost "
+              "found is within this factor of the lattice's best, up to the holonomic heuristic's own factor)",
+              lo=1.0),
         Param("holonomic", "str", "grid", "obstacle-aware heuristic: grid (the coarse grid's cost-to-go, as Hybrid "
               "A*: bounded-suboptimal), admissible (scaled to a lower bound), off (Dubins bound only)",
               choices=("grid", "admissible", "off")),
@@ -84,7 +86,9 @@ class HybridFTAStarPlanner(Configurable):
               "tried (the last profile has the rest of the budget)", lo=1),
         Param("max_time_s", "float", 60.0, "wall-clock budget of the whole plan, seconds (status 'limit')", lo=0.0,
               lo_open=True),
-        LAM, FIELD, MAX_EXPANSIONS,
+        Param("lam", "float", 1.0, "risk weight lambda of the cost (1 + lam E) ds: a metre at an obstacle "
+              "surface costs 1 + lam metres (ft-astar-risk uses 4; 1 keeps paths short in clutter)", lo=0.0),
+        FIELD, MAX_EXPANSIONS,
     )
 
     def check(self) -> None:
@@ -110,6 +114,10 @@ class HybridFTAStarPlanner(Configurable):
             stats |= field_stats(field)
         if holo is not None:
             stats |= {"holonomic_cell_m": float(holo.cell[0]), "holonomic_build_s": holo.build_s}
+        if holo is not None and not math.isfinite(holo.at(problem.start_m)):
+            return PlanResult(self.name, "no_path", total_time_s=time.perf_counter() - t0, stats=stats,
+                              message="no path: the goal cannot be reached from the start even without turning "
+                                      "limits (the obstacle-aware distance is infinite)")
         tries = []
         expanded = 0
         search_s = 0.0
@@ -150,8 +158,9 @@ class HybridFTAStarPlanner(Configurable):
                 msg = (f"stopped by the {out.reason} budget after {expanded:,} expanded states over "
                        f"{len(tries)} speed profile(s); no flyable path found yet (not a proof that none exists)")
             else:
+                rhos = ", ".join(f"{t['turning_radius_m']:.1f} m / {t['pitch_limit_deg']:.1f} deg" for t in tries)
                 msg = (f"no flyable path on the lattice: every state reachable within the turning radius and "
-                       f"climb limit was expanded ({expanded:,} states over {len(tries)} speed profile(s))")
+                       f"climb limit was expanded ({expanded:,} states; turning radius / climb limit tried: {rhos})")
             stats["limit_reason"] = out.reason
             return PlanResult(self.name, out.status, expanded_nodes=expanded, search_time_s=search_s,
                               total_time_s=total, stats=stats, message=msg)
@@ -174,7 +183,8 @@ class HybridFTAStarPlanner(Configurable):
             raise InputError("planner.primitive_length_m",
                              f"{length:g} m is too short to change the pitch by one level ({math.degrees(dgamma):.2f}"
                              f" deg) at turning radius {rho:.2f} m; use >= {need:.2f} m or more pitch_levels")
-        cell = (self.cell_m,) * 3 if self.cell_m is not None else tuple(float(r) for r in res)
+        c = res if self.cell_m is None else np.full(3, float(self.cell_m))
+        cell = (float(c[0]), float(c[1]), float(c[2]))
         step = min(OUTPUT_STEP_M, 0.5 * float(res.min()))
         return Lattice(rho, pitch, self.heading_bins, levels, float(length), step, cell, self.steer_levels)
 

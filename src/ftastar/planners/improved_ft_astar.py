@@ -22,6 +22,7 @@ from .ft_astar import (
     FTAStarRiskPlanner,
     problem_field,
 )
+from .hybrid_ft_astar import HybridFTAStarPlanner
 from .params import MAX_EXPANSIONS, Configurable, Param, ParamSet
 from .registry import register
 
@@ -39,8 +40,9 @@ class ImprovedFTAStarPlanner(Configurable):
     ``amplitude``, ``weights`` / ``lam``, ``heuristic_weight``; ``field`` and
     ``max_expansions`` for both) are this planner's own.  When the paper-mode path
     cannot be smoothed (its greedy search can hug walls and wiggle vertically), the
-    planner retries once with the risk-weighted search if ``fallback`` is on;
-    ``stats["search_used"]`` says which ran.  A parameter that the configured
+    planner retries once with the risk-weighted search if ``fallback`` is on, and when
+    that cannot be smoothed either, plans with the kinodynamic ``hybrid-ft-astar``
+    (``kinodynamic_fallback``); ``stats["search_used"]`` says which ran.  A parameter that the configured
     searches would not use is refused rather than ignored.
     Parameters: :attr:`params` (``--help-params``).
     """
@@ -58,6 +60,9 @@ class ImprovedFTAStarPlanner(Configurable):
         Param("sample_step_m", "float", 0.5, "spacing of the smoothed samples, metres", lo=0.0, hi=0.5, lo_open=True),
         Param("dubins_model", "str", "vana_owen", "3D Dubins model (path/dubins3d)", choices=("vana_owen", "airplane")),
         Param("max_refinements", "int", 400, "waypoints the smoother may insert before giving up", lo=0),
+        Param("kinodynamic_fallback", "bool", True, "when no grid path can be smoothed, plan with hybrid-ft-astar "
+              "(same lam and field) before reporting failure"),
+        Param("kinodynamic_max_time_s", "float", 30.0, "time budget of that fallback, seconds", lo=0.0, lo_open=True),
         W_POT, W_DIST, AMPLITUDE, WEIGHTS, LAM, RISK_HEURISTIC_WEIGHT, FIELD, MAX_EXPANSIONS,
     )
 
@@ -73,6 +78,11 @@ class ImprovedFTAStarPlanner(Configurable):
         self.risk_searcher = FTAStarRiskPlanner(**risk)
         self.searcher = FTAStarPlanner(**paper) if self.search == "paper" else self.risk_searcher
         self.search_mode = self.search
+        self.kino = None
+        if self.kinodynamic_fallback:
+            kino = {"lam": self.lam, "field": self.field, "max_time_s": self.kinodynamic_max_time_s,
+                    "turning_radius_m": self.turning_radius_m, "pitch_limit_deg": self.pitch_limit_deg}
+            self.kino = HybridFTAStarPlanner(**{k: v for k, v in kino.items() if v is not None})
 
     def plan(self, problem: PlanningProblem) -> PlanResult:
         same = zero_length_result(problem, self.name)
@@ -88,6 +98,17 @@ class ImprovedFTAStarPlanner(Configurable):
             res.stats["paper_search_failure"] = first.message
             if res.status == "failed":
                 res.message = f"{first.message}; risk-weighted fallback: {res.message}"
+        if res.status == "failed" and self.kino is not None:
+            first = res
+            res = self.kino.plan(problem)
+            res.planner = self.name
+            res.total_time_s += first.total_time_s
+            res.search_time_s += first.search_time_s
+            res.expanded_nodes += first.expanded_nodes
+            res.stats["search_used"] = "hybrid"
+            res.stats["grid_smoothing_failure"] = first.message
+            if not res.found:
+                res.message = f"{first.message}; kinodynamic fallback (hybrid-ft-astar): {res.message}"
         return res
 
     def _plan_with(self, searcher: FTAStarPlanner | FTAStarRiskPlanner, problem: PlanningProblem,

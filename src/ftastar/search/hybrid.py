@@ -257,9 +257,11 @@ def hybrid_search(
     out = HybridOutcome("no_path")
     found_state, found_shot = -1, None
     while True:
+        sx, sy, sz, sh, sk, sg, spar, sprim, sclosed, hkeys, hvals = store.arrays()
         with deferred_signals():
-            status, u = K.hybrid_kernel(occ, fld, prims, *store.arrays(), store.hk, store.hn, cnt, origin, lat_cell,
-                                        geo, lat, hdist, hcorr, horg, hcell, limit, CHUNK_EXPANSIONS)
+            status, u = K.hybrid_kernel(occ, fld, prims, sx, sy, sz, sh, sk, sg, spar, sprim, sclosed, hkeys, hvals,
+                                        store.hk, store.hn, cnt, origin, lat_cell, geo, lat, hdist, hcorr, horg,
+                                        hcell, limit, CHUNK_EXPANSIONS)
         if status == K.ST_SHOT:
             ts = time.perf_counter()
             res = shot(np.array([store.sx[u], store.sy[u], store.sz[u], store.sh[u], 0.0]))

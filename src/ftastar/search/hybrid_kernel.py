@@ -107,7 +107,7 @@ def primitive_samples(x0, y0, z0, h0, p0, omega, q, length, n_sub):
 
 
 @njit(cache=True, inline="always")
-def _planar_to_point(x, y, h, gx, gy, R):
+def planar_to_point_bound(x, y, h, gx, gy, R):
     """Lower bound of the planar curvature-bounded (radius R) length from pose (x, y, h) to point (gx, gy).
 
     Outside both turning circles the shortest path is a turn and a straight line (CS); its
@@ -140,7 +140,7 @@ def dubins_bound(x, y, z, h, geo):
     R = geo[G_RH2]
     gh = geo[G_GHEAD]
     if gh != gh:  # goal heading free
-        lh = _planar_to_point(x, y, h, gx, gy, R)
+        lh = planar_to_point_bound(x, y, h, gx, gy, R)
     else:
         dx, dy = gx - x, gy - y
         d = math.hypot(dx, dy) / R
@@ -277,6 +277,7 @@ def seed_states(sx, sy, sz, sh, sk, sg, spar, sprim, sclosed, hkeys, hvals, hk, 
     cnt[C_HEAP] = size
     cnt[C_STATES] = n
     cnt[C_SHOT_TRIED] = -1
+    cnt[C_LAST_SHOT] = -(1 << 40)  # the first level state facing the goal tries at once
 
 
 @njit(cache=True)
