@@ -141,15 +141,18 @@ def check_flyable(world, samples_m, turning_radius_m: float, max_pitch_rad: floa
     dense = resample_polyline(P, step_m) if len(P) >= 2 else P
     free = points_free(world.occupancy, np.ascontiguousarray(dense))
     collision_free = bool(free.all())
-    first = None if collision_free else tuple(float(v) for v in dense[int(np.argmin(free))])
+    first: tuple[float, float, float] | None = None
+    if not collision_free:
+        hit = dense[int(np.argmin(free))]
+        first = (float(hit[0]), float(hit[1]), float(hit[2]))
 
     M = _merged(P)
-    kmax, kat = 0.0, None
+    kmax, kat = 0.0, M[0]
     if len(M) >= 3:
         k = menger_curvature(M)
         i = int(np.argmax(k))
         kmax, kat = float(k[i]), M[i + 1]
-    pmax, pat = 0.0, None
+    pmax, pat = 0.0, M[0]
     if len(M) >= 2:
         d = np.diff(M, axis=0)
         pitch = np.arctan2(np.abs(d[:, 2]), np.hypot(d[:, 0], d[:, 1]))
@@ -159,7 +162,7 @@ def check_flyable(world, samples_m, turning_radius_m: float, max_pitch_rad: floa
     pitch_ok = pmax <= (1.0 + tol) * max_pitch_rad
 
     problems = []
-    if not collision_free:
+    if first is not None:
         problems.append(f"collision at {fmt_point(np.round(first, 3))} m (inflated occupancy)")
     if not curvature_ok:
         problems.append(f"curvature {kmax:.4g} 1/m > 1/{turning_radius_m:g} m = {1.0 / turning_radius_m:.4g} 1/m "
