@@ -79,7 +79,7 @@ from .params import Param, ParamSet
 from .registry import register
 
 # kernels here inline compiled functions of these files: an edit to any of them recompiles them all
-key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "rrt.py", "../world/validity.py"))
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "ompl_common.py", "rrt.py", "../world/validity.py"))
 
 HEUR_SCALED = 0
 HEUR_INVERSE = 1

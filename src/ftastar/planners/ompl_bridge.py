@@ -35,7 +35,6 @@ Notes on the OMPL 2.0 (nanobind) Python bindings, as explored for this module:
 
 from __future__ import annotations
 
-import re
 import time
 
 import numpy as np
@@ -44,44 +43,29 @@ from numba import njit
 from ..errors import InputError
 from ..numba_cache import key_cache_on_sources
 from ..world.validity import Occupancy
-from ..world.validity import point_free as _point_free
 from ..world.validity import segment_free as _segment_free
 from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
+from .ompl_common import (
+    HAVE_OMPL,
+    available_planners,
+    box_bounds,
+    camel,
+    ob,
+    og,
+    ou,
+    planner_settings,
+    seed_once,
+    snake,
+    state_checker,
+    status_string,
+)
 from .params import Param, ParamSet
 
 # kernels here inline compiled functions of these files: an edit to any of them recompiles them all
-key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "rrt.py", "../world/validity.py"))
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "ompl_common.py", "rrt.py", "../world/validity.py"))
 
-try:  # pragma: no cover - exercised only when the extra is installed
-    from ompl import base as ob
-    from ompl import geometric as og
-    from ompl import util as ou
-
-    HAVE_OMPL = True
-except ImportError:  # pragma: no cover
-    ob = og = ou = None
-    HAVE_OMPL = False
-
-
-
-def available_planners() -> list[str]:
-    """Names of the OMPL geometric planners usable through this bridge."""
-    if not HAVE_OMPL:
-        return []
-    out = []
-    for n in dir(og):
-        c = getattr(og, n)
-        if isinstance(c, type) and issubclass(c, ob.Planner):
-            out.append(n)
-    return sorted(out)
-
-
-# OMPL calls these from Python once per check: they take the occupancy's fields (``*world.occupancy``),
-# which numba types in C, and rebuild the Occupancy inside (a NamedTuple argument costs ~3 us per call).
-@njit(cache=True)
-def _state_free(slot, data, shape, origin, res, block, nblocks, x, y, z):
-    return _point_free(Occupancy(slot, data, shape, origin, res, block, nblocks), x, y, z)
+__all__ = ["HAVE_OMPL", "OMPLPlanner", "available_planners"]
 
 
 @njit(cache=True)
@@ -96,30 +80,6 @@ def _motion_free(slot, data, shape, origin, res, block, nblocks, ax, ay, az, bx,
     q[1] = by
     q[2] = bz
     return _segment_free(occ, p, q)
-
-
-_SEED_STATE = {"seeded": False}
-
-
-def _seed_once(seed) -> bool:
-    """Seed OMPL's global RNG if no random number was drawn yet in this process.
-
-    OMPL ignores (and complains about) ``RNG.setSeed`` once sampling has started,
-    so only the first OMPL plan of a process is seeded.  Returns whether it was.
-    """
-    if seed is None or _SEED_STATE["seeded"]:
-        return False
-    _SEED_STATE["seeded"] = True
-    ou.RNG.setSeed(int(seed) + 1)  # OMPL reserves seed 0 for "unset"
-    return True
-
-
-def _snake(name: str) -> str:
-    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
-
-
-def _camel(name: str) -> str:
-    return "".join(part[:1].upper() + part[1:] for part in name.split("_"))
 
 
 if HAVE_OMPL:
@@ -177,7 +137,7 @@ class OMPLPlanner(BudgetedPlanner):
             if k not in setters:
                 raise InputError(f"planner.{k}", f"unknown parameter for OMPL planner {planner_name}; allowed: "
                                  f"{', '.join(setters) or 'none'} (plus {', '.join(self.params.names())})")
-            self._setters["set" + _camel(k)] = v
+            self._setters["set" + camel(k)] = v
         super().__init__(**own)
 
     def check(self) -> None:
@@ -188,9 +148,7 @@ class OMPLPlanner(BudgetedPlanner):
     @staticmethod
     def planner_settings(planner_name: str) -> list[str]:
         """The snake_case names of an OMPL planner's own settings (its ``set<Name>`` methods)."""
-        cls = getattr(og, planner_name)
-        return sorted(_snake(m[3:]) for m in dir(cls) if m.startswith("set") and m not in
-                      ("setName", "setProblemDefinition", "setup", "setRange", "setProjectionEvaluator"))
+        return planner_settings(getattr(og, planner_name))
 
     def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
         w = problem.world
@@ -198,20 +156,12 @@ class OMPLPlanner(BudgetedPlanner):
         occ = w.occupancy
         seed = problem.seed if self.seed is None else self.seed
         ou.setLogLevel(ou.LOG_WARN)
-        seed_applied = _seed_once(seed)
+        seed_applied = seed_once(seed)
 
         space = ob.RealVectorStateSpace(3)
-        bounds = ob.RealVectorBounds(3)
-        lo, hi = g.origin, g.upper_m
-        for a in range(3):
-            bounds.setLow(a, float(lo[a]))
-            # the upper face belongs to no voxel; keep samples strictly inside
-            bounds.setHigh(a, float(np.nextafter(hi[a], lo[a])))
-        space.setBounds(bounds)
+        space.setBounds(box_bounds(g))  # the upper faces belong to no voxel; samples stay strictly inside
         si = ob.SpaceInformation(space)
-
-        def state_ok(s):
-            return _state_free(*occ, s[0], s[1], s[2])
+        state_ok = state_checker(w)
 
         def motion_ok(ax, ay, az, bx, by, bz):
             return _motion_free(*occ, ax, ay, az, bx, by, bz)
@@ -239,14 +189,14 @@ class OMPLPlanner(BudgetedPlanner):
             try:
                 getattr(planner, meth)(v)
             except TypeError as err:
-                raise InputError(f"planner.{_snake(meth[3:])}",
+                raise InputError(f"planner.{snake(meth[3:])}",
                                  f"bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
         planner.setProblemDefinition(pdef)
         planner.setup()
         t_search = time.perf_counter()
         status = planner.solve(float(self.max_time_s))
         search_time = time.perf_counter() - t_search
-        st = str(status.asString() if hasattr(status, "asString") else status)
+        st = status_string(status)
         pd = ob.PlannerData(si)
         planner.getPlannerData(pd)
         n_vertices = int(pd.numVertices())

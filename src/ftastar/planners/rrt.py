@@ -54,7 +54,7 @@ from .params import Param, ParamSet
 from .registry import register
 
 # kernels here inline compiled functions of these files: an edit to any of them recompiles them all
-key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "rrt.py", "../world/validity.py"))
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "ompl_common.py", "rrt.py", "../world/validity.py"))
 
 _CHUNK = 512  # iterations per compiled call between budget checks
 _ZETA3 = 4.0 * math.pi / 3.0

@@ -1,0 +1,156 @@
+"""What the OMPL planners share: the optional import, compiled state lookups, seeding, setting names.
+
+Used by :mod:`ftastar.planners.ompl_bridge` (geometric planners in R^3) and
+:mod:`ftastar.planners.ompl_kino` (the Dubins-airplane state space).  OMPL calls the
+compiled lookups from Python once per state: they take the occupancy's fields
+(``*world.occupancy``), which numba types in C, and rebuild the Occupancy inside (a
+NamedTuple argument costs ~3 us per call).
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..numba_cache import key_cache_on_sources
+from ..world.validity import FieldView, Occupancy, block_of, field_at_block, inside, needed_blocks
+from ..world.validity import point_free as _point_free
+
+# kernels here inline compiled functions of these files: an edit to any of them recompiles them all
+key_cache_on_sources(__file__, ("aco.py", "ompl_bridge.py", "ompl_common.py", "rrt.py", "../world/validity.py"))
+
+try:  # pragma: no cover - exercised only when the extra is installed
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    HAVE_OMPL = True
+except ImportError:  # pragma: no cover
+    ob = og = ou = None
+    HAVE_OMPL = False
+
+
+@njit(cache=True)
+def state_free(slot, data, shape, origin, res, block, nblocks, x, y, z):
+    """True if the voxel of (x, y, z) (metres) is free in the occupancy given by its fields."""
+    return _point_free(Occupancy(slot, data, shape, origin, res, block, nblocks), x, y, z)
+
+
+@njit(cache=True)
+def field_value(slot, data, shape, origin, res, block, nblocks, fslot, fdata, fneed, x, y, z):
+    """A :class:`FieldView`'s value in the voxel of (x, y, z) (outside the grid: 0).
+
+    An unfilled block reads 0 and is recorded in ``fneed`` (``fneed[0] > 0`` after the
+    call): the caller fills it and asks again (:class:`FieldLookup`).
+    """
+    occ = Occupancy(slot, data, shape, origin, res, block, nblocks)
+    i = int(np.floor((x - origin[0]) / res[0]))
+    j = int(np.floor((y - origin[1]) / res[1]))
+    k = int(np.floor((z - origin[2]) / res[2]))
+    if not inside(occ, i, j, k):
+        return 0.0
+    b, loc = block_of(occ, i + 1, j + 1, k + 1)
+    return float(field_at_block(FieldView(fslot, fdata, fneed), block[0] * block[1] * block[2], b, loc))
+
+
+class FieldLookup:
+    """``lookup(x, y, z)``: a :class:`~ftastar.fields.safety.SafetyField`'s value at a point, compiled.
+
+    Blocks the field has not filled yet are filled on first use (exactly as the
+    field's own ``at`` would), so the value equals ``field.at(world, [(x, y, z)])``.
+    """
+
+    def __init__(self, world: Any, field: Any):
+        self._occ = tuple(world.occupancy)
+        self._field = field
+        self._view = field.view()
+        self.fills = 0
+
+    def __call__(self, x: float, y: float, z: float) -> float:
+        v = self._view
+        val = field_value(*self._occ, v.slot, v.data, v.need, x, y, z)
+        if v.need[0] > 0:
+            self._field.fill_blocks(needed_blocks(v))
+            self.fills += 1
+            self._view = v = self._field.view()
+            val = field_value(*self._occ, v.slot, v.data, v.need, x, y, z)
+        return val
+
+
+def state_checker(world: Any) -> Callable[[Any], bool]:
+    """``ok(state)``: is the voxel of the state's first three coordinates free (outside = no)."""
+    occ = tuple(world.occupancy)
+
+    def ok(s: Any) -> bool:
+        return state_free(*occ, s[0], s[1], s[2])
+
+    return ok
+
+
+def available_planners() -> list[str]:
+    """Names of the OMPL geometric planners (subclasses of ``ompl.base.Planner`` in ``ompl.geometric``)."""
+    if not HAVE_OMPL:
+        return []
+    out = []
+    for n in dir(og):
+        c = getattr(og, n)
+        if isinstance(c, type) and issubclass(c, ob.Planner):
+            out.append(n)
+    return sorted(out)
+
+
+_SEED_STATE = {"seeded": False}
+
+
+def seed_once(seed: int | None) -> bool:
+    """Seed OMPL's global RNG if no random number was drawn yet in this process.
+
+    OMPL ignores (and complains about) ``RNG.setSeed`` once sampling has started,
+    so only the first OMPL plan of a process is seeded.  Returns whether it was.
+    """
+    if seed is None or _SEED_STATE["seeded"]:
+        return False
+    _SEED_STATE["seeded"] = True
+    ou.RNG.setSeed(int(seed) + 1)  # OMPL reserves seed 0 for "unset"
+    return True
+
+
+def snake(name: str) -> str:
+    """``CamelCase`` -> ``camel_case`` (an OMPL ``set<Name>`` method's parameter name)."""
+    return re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
+
+
+def camel(name: str) -> str:
+    """``snake_case`` -> ``SnakeCase`` (the ``set<Name>`` method of a parameter)."""
+    return "".join(part[:1].upper() + part[1:] for part in name.split("_"))
+
+
+def planner_settings(cls: Any, skip: tuple[str, ...] = ()) -> list[str]:
+    """The snake_case names of an OMPL planner class's own settings (its ``set<Name>`` methods)."""
+    hidden = ("setName", "setProblemDefinition", "setup", "setRange", "setProjectionEvaluator", *skip)
+    return sorted(snake(m[3:]) for m in dir(cls) if m.startswith("set") and m not in hidden)
+
+
+def box_bounds(grid: Any) -> Any:
+    """``RealVectorBounds(3)`` of the world box, the upper faces excluded (they belong to no voxel)."""
+    bounds = ob.RealVectorBounds(3)
+    lo, hi = grid.origin, grid.upper_m
+    for a in range(3):
+        bounds.setLow(a, float(lo[a]))
+        bounds.setHigh(a, float(np.nextafter(hi[a], lo[a])))
+    return bounds
+
+
+def status_string(status: Any) -> str:
+    """An OMPL ``PlannerStatus`` as text (``Exact solution``, ``Timeout``, ...)."""
+    return str(status.asString() if hasattr(status, "asString") else status)
+
+
+def finite_or_none(x: float) -> float | None:
+    """``x`` if finite, else None (OMPL reports infinite costs for unsolved problems)."""
+    return x if math.isfinite(x) else None
