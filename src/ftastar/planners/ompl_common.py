@@ -58,6 +58,20 @@ def field_value(slot, data, shape, origin, res, block, nblocks, fslot, fdata, fn
     return float(field_at_block(FieldView(fslot, fdata, fneed), block[0] * block[1] * block[2], b, loc))
 
 
+@njit(cache=True)
+def field_mean_on_segment(slot, data, shape, origin, res, block, nblocks, fslot, fdata, fneed,
+                          ax, ay, az, bx, by, bz, step):
+    """Mean of a :class:`FieldView` over points every <= ``step`` metres on the segment a -> b (ends included)."""
+    d = math.sqrt((bx - ax) ** 2 + (by - ay) ** 2 + (bz - az) ** 2)
+    n = max(1, int(math.ceil(d / step)))
+    acc = 0.0
+    for m in range(n + 1):
+        t = m / n
+        acc += field_value(slot, data, shape, origin, res, block, nblocks, fslot, fdata, fneed,
+                           ax + t * (bx - ax), ay + t * (by - ay), az + t * (bz - az))
+    return acc / (n + 1)
+
+
 class FieldLookup:
     """``lookup(x, y, z)``: a :class:`~ftastar.fields.safety.SafetyField`'s value at a point, compiled.
 
@@ -79,6 +93,18 @@ class FieldLookup:
             self.fills += 1
             self._view = v = self._field.view()
             val = field_value(*self._occ, v.slot, v.data, v.need, x, y, z)
+        return val
+
+    def segment_mean(self, a: Any, b: Any, step_m: float = 0.5) -> float:
+        """Mean value over points every <= ``step_m`` on the segment a -> b (metres; ends included)."""
+        v = self._view
+        args = (float(a[0]), float(a[1]), float(a[2]), float(b[0]), float(b[1]), float(b[2]), float(step_m))
+        val = field_mean_on_segment(*self._occ, v.slot, v.data, v.need, *args)
+        if v.need[0] > 0:
+            self._field.fill_blocks(needed_blocks(v))
+            self.fills += 1
+            self._view = v = self._field.view()
+            val = field_mean_on_segment(*self._occ, v.slot, v.data, v.need, *args)
         return val
 
 

@@ -48,7 +48,7 @@ def _load_all() -> None:
 
 
 def planner_names() -> list[str]:
-    """Names of the registered planners (OMPL planners are ``ompl:<Name>`` on top)."""
+    """Names of the registered planners (OMPL planners are ``ompl:<Name>`` and ``ompl-kino:<Name>`` on top)."""
     _load_all()
     return sorted(_REGISTRY)
 
@@ -57,13 +57,14 @@ def planner_class(name: str) -> Any:
     """The registered class of planner ``name`` (InputError for an unknown name)."""
     _load_all()
     if name not in _REGISTRY:
-        raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>")
+        raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>, "
+                         "ompl-kino:<Name>")
     return _REGISTRY[name]
 
 
 def is_stochastic(name: str) -> bool:
     """True when the planner draws random numbers (declares a ``seed``); every OMPL planner does."""
-    if name.startswith("ompl:"):
+    if name.startswith(("ompl:", "ompl-kino:")):
         return True
     _load_all()
     cls = _REGISTRY.get(name)
@@ -92,6 +93,12 @@ def make_planner(name: str, **params: Any) -> Planner:
         except ImportError:
             raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
         return OMPLPlanner(name[5:], **params)
+    if name.startswith("ompl-kino:"):
+        try:
+            from .ompl_kino import OMPLKinoPlanner
+        except ImportError:
+            raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
+        return OMPLKinoPlanner(name[10:], **params)
     cls = planner_class(name)
     if isinstance(getattr(cls, "params", None), ParamSet):
         return cls(**params)  # declared parameters validate themselves
@@ -115,6 +122,15 @@ def describe_params(name: str) -> str:
         own = ", ".join(OMPLPlanner.planner_settings(name[5:])) or "none"
         return (f"{name} parameters:\n{OMPLPlanner.params.describe()}\n  and the OMPL planner's own settings "
                 f"(snake_case of its set<Name> methods): {own}")
+    if name.startswith("ompl-kino:"):
+        from .ompl_kino import TESTED, OMPLKinoPlanner
+
+        OMPLKinoPlanner(name[10:])  # validates the name
+        own = ", ".join(OMPLKinoPlanner.planner_settings(name[10:])) or "none"
+        return (f"{name}: OMPL planner in the Vana-Owen (Dubins-airplane) state space, objective length + "
+                f"lam x safety field\nparameters:\n{OMPLKinoPlanner.params.describe()}\n  and the OMPL planner's "
+                f"own settings (snake_case of its set<Name> methods): {own}\n  tested planners: "
+                f"{', '.join('ompl-kino:' + t for t in TESTED)} (SST is not in OMPL 2.0.1's geometric bindings)")
     cls = planner_class(name)
     doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
     if isinstance(getattr(cls, "params", None), ParamSet):
@@ -124,7 +140,7 @@ def describe_params(name: str) -> str:
 
 def is_builtin(name: str) -> bool:
     """True for planners that ship with ftastar (not registered by a user's or a test's module)."""
-    if name.startswith("ompl:"):
+    if name.startswith(("ompl:", "ompl-kino:")):
         return True
     _load_all()
     cls = _REGISTRY.get(name)

@@ -1,0 +1,307 @@
+"""OMPL planners in the Dubins-airplane state space: the kinodynamic peers (``ompl-kino:<Planner>``).
+
+``make_planner("ompl-kino:RRTstar", max_time_s=10)`` plans in
+``ob.VanaOwenStateSpace(rho, max_pitch)`` (OMPL 2.0.1): a state is x, y, z (metres,
+bounded by the world box), pitch (bounded by +-max_pitch by the space itself) and yaw
+(SO(2)); ``state[0..2]`` are the position, ``state[3]`` the pitch, ``getYaw()`` /
+``getPitch()`` the angles.  A motion between two states is the shortest Vana-Owen
+curve (horizontal curvature and pitch bounded), so every edge honours the vehicle's
+turning radius rho and climb limit by construction.
+
+* **Validity**: the state's voxel in the *inflated* occupancy (the compiled
+  ``world.validity.point_free``; outside the grid = invalid).
+* **Motions**: OMPL's ``VanaOwenMotionValidator`` (the 2.0.1 bindings have no
+  ``DiscreteMotionValidator``) checks states along the curve at most 0.5 m apart
+  (``setStateValidityCheckingResolution``).
+* **Objective**: ``MultiOptimizationObjective`` of ``PathLengthOptimizationObjective``
+  (weight 1) and a clearance objective of weight 1 whose motion cost is
+  ``lam * mean(E) * length``, E the unit safety field of FT-A* sampled every 0.5 m on
+  the chord between the motion's end states -- the cost of ``ft-astar-risk`` and of
+  the hybrid planner, integral of ``(1 + lam E) ds``.  A Python subclass of
+  ``ob.StateCostIntegralObjective`` does *not* work in the 2.0.1 bindings: its
+  ``stateCost`` override is never called from C++ (the motion cost stays the plain
+  length), so the clearance objective subclasses ``ob.OptimizationObjective`` and
+  overrides ``motionCost``, which is dispatched.  Its cost-to-go heuristic is zero,
+  so the sum stays admissible (the length heuristic is OMPL's).
+* **Headings**: OMPL needs a yaw at both ends.  ``problem.start_heading_rad`` /
+  ``goal_heading_rad`` when given; when free, the horizontal start -> goal direction
+  (reported in ``stats``: ``start_heading_rad``, ``goal_heading_rad``,
+  ``goal_heading_given``).  Pitch is 0 at both ends.
+* **The returned path** is OMPL's solution interpolated (``PathGeometric.interpolate``)
+  so that samples are <= 0.5 m apart: that polyline is what we return, so it is
+  re-checked with our exact supercover traversal (``validity.segments_free`` between
+  consecutive samples) and a path that fails is status ``failed``, never returned.
+  OMPL's Vana-Owen *interpolation* does not lie exactly on the curve it plans (the
+  vertical profile is distorted: measured curvature up to ~1.6 / rho on paper-6, see
+  docs/baselines.md), so ``stats["flyable"]`` reports the independent
+  :func:`ftastar.path.verify.check_flyable` verdict of the returned samples.
+* No exact solution within the budget is status ``limit`` (a budget stop, not "no path").
+
+``SST`` is not among the geometric planners of the 2.0.1 bindings (only
+``ompl.control`` has it, which needs a control space); the tested peers are
+``RRTstar``, ``BITstar``, ``InformedRRTstar``, ``RRT`` and ``KPIECE1`` (any
+``ompl.geometric`` planner name is accepted).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from typing import Any
+
+import numpy as np
+
+from ..errors import InputError
+from ..formatting import fmt_point
+from ..path.verify import check_flyable
+from ..world.validity import segments_free
+from .base import SAMPLE_STEP_M, PlanningProblem, PlanResult
+from .common import SEED, BudgetedPlanner
+from .ft_astar import FIELD, LAM, field_params_from, problem_field
+from .ompl_common import (
+    HAVE_OMPL,
+    FieldLookup,
+    available_planners,
+    box_bounds,
+    camel,
+    finite_or_none,
+    ob,
+    og,
+    ou,
+    planner_settings,
+    seed_once,
+    snake,
+    state_checker,
+    status_string,
+)
+from .params import Param, ParamSet
+
+#: the peers the tests and the benchmark run
+TESTED = ("RRTstar", "BITstar", "InformedRRTstar", "RRT", "KPIECE1")
+#: spacing of the motion validator's state checks and of the returned samples, metres
+CHECK_STEP_M = 0.5
+
+if HAVE_OMPL:
+
+    class ClearanceObjective(ob.OptimizationObjective):
+        """Motion cost ``lam * mean(E on the chord) * motion length`` (E: the unit safety field)."""
+
+        def __init__(self, si: Any, space: Any, lookup: FieldLookup, lam: float):
+            super().__init__(si)
+            self._space = space
+            self._lookup = lookup
+            self._lam = float(lam)
+            self.calls = 0
+
+        def stateCost(self, s: Any) -> Any:
+            return ob.Cost(self._lam * self._lookup(s[0], s[1], s[2]))
+
+        def motionCost(self, s1: Any, s2: Any) -> Any:
+            self.calls += 1
+            if self._lam == 0.0:
+                return ob.Cost(0.0)
+            e = self._lookup.segment_mean((s1[0], s1[1], s1[2]), (s2[0], s2[1], s2[2]), CHECK_STEP_M)
+            if e == 0.0:
+                return ob.Cost(0.0)
+            return ob.Cost(self._lam * e * self._space.distance(s1, s2))
+
+
+class OMPLKinoPlanner(BudgetedPlanner):
+    """An OMPL geometric planner in the Vana-Owen (Dubins-airplane) state space, on our collision model.
+
+    Parameters
+    ----------
+    planner_name : str
+        An ``ompl.geometric`` planner, e.g. ``RRTstar``, ``BITstar``, ``KPIECE1``.
+    **values
+        The declared :attr:`params` and the planner's own settings as ``snake_case``
+        names of its ``set<Name>`` methods (``rewire_factor=0.5``, ``goal_bias=0.1``).
+    """
+
+    params = ParamSet(
+        Param("max_time_s", "float", 30.0, "wall-clock budget handed to Planner.solve, seconds", lo=0.0,
+              lo_open=True),
+        Param("turning_radius_m", "float", None, "override the vehicle's turning radius, metres (null = vehicle's)",
+              lo=0.0, lo_open=True, optional=True),
+        Param("pitch_limit_deg", "float", None, "override the vehicle's climb limit, degrees (null = vehicle's)",
+              lo=0.0, hi=90.0, lo_open=True, hi_open=True, optional=True),
+        Param("range_m", "float", None, "steering range (setRange), metres; null = 4 x the turning radius",
+              lo=0.0, lo_open=True, optional=True),
+        LAM, FIELD, SEED,
+    )
+
+    def __init__(self, planner_name: str, **values: Any):
+        if not HAVE_OMPL:
+            raise InputError("planner", "the OMPL kinodynamic peers need the optional 'ompl' package "
+                             "(pip install ftastar[ompl]); it is not importable")
+        valid = available_planners()
+        if planner_name not in valid:
+            raise InputError("planner", f"{planner_name!r} is not an OMPL geometric planner; valid: "
+                             f"{', '.join(valid)} (SST is not in the 2.0.1 geometric bindings)")
+        self.planner_name = planner_name
+        self.name = f"ompl-kino:{planner_name}"
+        self._cls = getattr(og, planner_name)
+        setters = self.planner_settings(planner_name)
+        own = {k: v for k, v in values.items() if k in self.params}
+        self._setters = {}
+        for k, v in values.items():
+            if k in self.params:
+                continue
+            if k not in setters:
+                raise InputError(f"planner.{k}", f"unknown parameter for OMPL planner {planner_name}; allowed: "
+                                 f"{', '.join(setters) or 'none'} (plus {', '.join(self.params.names())})")
+            self._setters["set" + camel(k)] = v
+        super().__init__(**own)
+
+    def check(self) -> None:
+        self.field_params = field_params_from(self.field)
+        if self.range_m is not None and not hasattr(self._cls, "setRange"):
+            raise InputError("planner.range_m", f"OMPL planner {self.planner_name} has no steering range "
+                             "(setRange); leave range_m null")
+
+    @staticmethod
+    def planner_settings(planner_name: str) -> list[str]:
+        """The snake_case names of an OMPL planner's own settings (its ``set<Name>`` methods)."""
+        return planner_settings(getattr(og, planner_name))
+
+    def limits(self, problem: PlanningProblem) -> tuple[float, float]:
+        """(turning radius m, climb limit rad): the overrides, else the vehicle's cruise profile."""
+        rho = self.turning_radius_m if self.turning_radius_m is not None else problem.limits.turning_radius_m
+        pitch = (math.radians(self.pitch_limit_deg) if self.pitch_limit_deg is not None
+                 else problem.limits.max_pitch_rad)
+        if not (rho > 0 and math.isfinite(rho)):
+            raise InputError("vehicle.turning_radius_m", f"must be > 0 for the kinodynamic planners, got {rho!r}")
+        if not (0 < pitch < math.pi / 2):
+            raise InputError("vehicle.max_pitch", f"must be in (0, 90) deg, got {math.degrees(pitch):g} deg")
+        return float(rho), float(pitch)
+
+    @staticmethod
+    def headings(problem: PlanningProblem) -> tuple[float, float]:
+        """(start yaw, goal yaw) rad: the problem's, else the horizontal start -> goal direction."""
+        d = problem.goal_m - problem.start_m
+        free = math.atan2(float(d[1]), float(d[0])) if math.hypot(d[0], d[1]) > 0 else 0.0
+        s = free if problem.start_heading_rad is None else float(problem.start_heading_rad)
+        g = free if problem.goal_heading_rad is None else float(problem.goal_heading_rad)
+        return s, g
+
+    def solve(self, problem: PlanningProblem, t0: float) -> PlanResult:
+        w = problem.world
+        rho, pmax = self.limits(problem)
+        seed = problem.seed if self.seed is None else self.seed
+        ou.setLogLevel(ou.LOG_NONE)  # the Vana-Owen solver logs an error for every pair it cannot connect
+        seed_applied = seed_once(seed)
+        lookup = FieldLookup(w, problem_field(problem, self.field_params))
+
+        space = ob.VanaOwenStateSpace(rho, pmax)
+        space.setBounds(box_bounds(w.grid))
+        si = ob.SpaceInformation(space)
+        ok = state_checker(w)
+        checks = [0]
+
+        def state_ok(s: Any) -> bool:
+            checks[0] += 1
+            return ok(s)
+
+        state_ok(problem.start_m)  # compile (or load) the checkers before OMPL's clock starts
+        lookup.segment_mean(problem.start_m, problem.goal_m)
+        si.setStateValidityChecker(state_ok)
+        si.setMotionValidator(ob.VanaOwenMotionValidator(si))
+        si.setStateValidityCheckingResolution(CHECK_STEP_M / space.getMaximumExtent())
+        si.setup()
+
+        yaw0, yaw1 = self.headings(problem)
+        start, goal = space.allocState(), space.allocState()
+        for st, p, yaw in ((start, problem.start_m, yaw0), (goal, problem.goal_m, yaw1)):
+            for a in range(3):
+                st[a] = float(p[a])
+            st.setYaw(yaw)
+            st.setPitch(0.0)
+        pdef = ob.ProblemDefinition(si)
+        pdef.setStartAndGoalStates(start, goal)
+        obj = ob.MultiOptimizationObjective(si)
+        obj.addObjective(ob.PathLengthOptimizationObjective(si), 1.0)
+        clear = ClearanceObjective(si, space, lookup, self.lam)
+        obj.addObjective(clear, 1.0)
+        pdef.setOptimizationObjective(obj)
+
+        planner = self._cls(si)
+        range_m = self.range_m if self.range_m is not None else 4.0 * rho
+        if hasattr(planner, "setRange"):
+            planner.setRange(float(range_m))
+        for meth, v in self._setters.items():
+            try:
+                getattr(planner, meth)(v)
+            except TypeError as err:
+                raise InputError(f"planner.{snake(meth[3:])}",
+                                 f"bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
+        planner.setProblemDefinition(pdef)
+        planner.setup()
+        t_search = time.perf_counter()
+        status = planner.solve(float(self.max_time_s))
+        search_time = time.perf_counter() - t_search
+        st_text = status_string(status)
+        pd = ob.PlannerData(si)
+        planner.getPlannerData(pd)
+        n_vertices = int(pd.numVertices())
+        stats: dict[str, Any] = {
+            "ompl_status": st_text, "vertices": n_vertices, "state_checks": int(checks[0]),
+            "clearance_cost_calls": int(clear.calls), "seed": seed, "seed_applied": seed_applied,
+            "range_m": float(range_m) if hasattr(planner, "setRange") else None,
+            "turning_radius_m": rho, "pitch_limit_deg": math.degrees(pmax), "lam": self.lam,
+            "start_heading_rad": yaw0, "goal_heading_rad": yaw1,
+            "goal_heading_given": problem.goal_heading_rad is not None,
+            "field_fills": lookup.fills,
+        }
+        if hasattr(planner, "numIterations"):
+            stats["iterations"] = int(planner.numIterations())
+
+        def done(kind: str, message: str = "", **kw: Any) -> PlanResult:
+            return PlanResult(self.name, kind, expanded_nodes=n_vertices, search_time_s=search_time,
+                              total_time_s=time.perf_counter() - t0, stats=stats, message=message, **kw)
+
+        if not pdef.hasExactSolution():
+            kind = "limit" if st_text in ("Timeout", "Approximate solution") else "failed"
+            return done(kind, f"OMPL {self.planner_name} (Vana-Owen space): no exact solution within "
+                              f"{self.max_time_s:g} s ({st_text}); a budget stop, not a proof that no path exists")
+        path = pdef.getSolutionPath()
+        stats["ompl_length_m"] = float(path.length())
+        stats["ompl_cost"] = finite_or_none(float(path.cost(obj).value()))
+        stats["ompl_states"] = int(path.getStateCount())
+        waypoints = _positions(path)
+        n = int(math.ceil(path.length() / (0.8 * SAMPLE_STEP_M))) + 2
+        path.interpolate(n)
+        S = _states(path)
+        while len(S) > 1 and np.linalg.norm(np.diff(S[:, :3], axis=0), axis=1).max() > SAMPLE_STEP_M and n < 10**7:
+            n *= 2  # interpolate distributes the states by motion length, with rounding: refine until <= 0.5 m
+            path = pdef.getSolutionPath()
+            path.interpolate(n)
+            S = _states(path)
+        P = np.ascontiguousarray(S[:, :3])
+        free = segments_free(w.occupancy, P[:-1], P[1:]) if len(P) > 1 else np.ones(0, dtype=bool)
+        if not free.all():
+            i = int(np.argmin(free))
+            stats["colliding_segments"] = int(np.count_nonzero(~free))
+            return done("failed", f"OMPL {self.planner_name}: the interpolated solution leaves free space between "
+                                  f"{fmt_point(np.round(P[i], 3))} and {fmt_point(np.round(P[i + 1], 3))} m "
+                                  "(its interpolation strays from the checked curve); not returned")
+        fly = check_flyable(w, P, rho, pmax)
+        stats.update(flyable=fly.ok, flyability=fly.message, max_curvature_1_m=fly.max_curvature_1_m,
+                     max_pitch_deg_measured=math.degrees(fly.max_pitch_rad))
+        return done("found", waypoints=waypoints, samples=P, headings_rad=S[:, 3].copy(), pitch_rad=S[:, 4].copy())
+
+
+def _states(path: Any) -> np.ndarray:
+    """(N, 5) x, y, z, yaw, pitch of a PathGeometric's states."""
+    out = np.empty((path.getStateCount(), 5))
+    for i in range(len(out)):
+        s = path.getState(i)
+        out[i] = (s[0], s[1], s[2], s.getYaw(), s.getPitch())
+    return out
+
+
+def _positions(path: Any) -> np.ndarray:
+    """(N, 3) positions of a PathGeometric's states."""
+    return _states(path)[:, :3].copy()
+
+
+__all__ = ["CHECK_STEP_M", "TESTED", "OMPLKinoPlanner"]
