@@ -27,14 +27,16 @@ turning radius rho and climb limit by construction.
   ``goal_heading_rad`` when given; when free, the horizontal start -> goal direction
   (reported in ``stats``: ``start_heading_rad``, ``goal_heading_rad``,
   ``goal_heading_given``).  Pitch is 0 at both ends.
-* **The returned path** is OMPL's solution interpolated (``PathGeometric.interpolate``)
-  so that samples are <= 0.5 m apart: that polyline is what we return, so it is
-  re-checked with our exact supercover traversal (``validity.segments_free`` between
-  consecutive samples) and a path that fails is status ``failed``, never returned.
-  OMPL's Vana-Owen *interpolation* does not lie exactly on the curve it plans (the
-  vertical profile is distorted: measured curvature up to ~1.6 / rho on paper-6, see
-  docs/baselines.md), so ``stats["flyable"]`` reports the independent
-  :func:`ftastar.path.verify.check_flyable` verdict of the returned samples.
+* **The returned path**: OMPL's own ``interpolate`` is not on the curve it plans (it
+  takes the altitude at a fraction of the vertical (s, z) path and the horizontal
+  position at the same fraction of the horizontal path, which disagree where the pitch
+  changes: measured curvature up to ~1.6 / rho on paper-6), so :func:`vana_owen_samples`
+  re-samples each motion on the true curve, <= 0.5 m apart.  That polyline is what we
+  return, so it is re-checked with our exact supercover traversal
+  (``validity.segments_free`` between consecutive samples); a path that fails is status
+  ``failed``, never returned.  ``stats["flyable"]`` is the independent
+  :func:`ftastar.path.verify.check_flyable` verdict of the returned samples and
+  ``stats["ompl_interpolation_stray_m"]`` how far OMPL's interpolation strays.
 * No exact solution within the budget is status ``limit`` (a budget stop, not "no path").
 
 ``SST`` is not among the geometric planners of the 2.0.1 bindings (only
@@ -45,6 +47,7 @@ turning radius rho and climb limit by construction.
 
 from __future__ import annotations
 
+import itertools
 import math
 import time
 from typing import Any
@@ -267,15 +270,9 @@ class OMPLKinoPlanner(BudgetedPlanner):
         stats["ompl_length_m"] = float(path.length())
         stats["ompl_cost"] = finite_or_none(float(path.cost(obj).value()))
         stats["ompl_states"] = int(path.getStateCount())
-        waypoints = _positions(path)
-        n = int(math.ceil(path.length() / (0.8 * SAMPLE_STEP_M))) + 2
-        path.interpolate(n)
-        S = _states(path)
-        while len(S) > 1 and np.linalg.norm(np.diff(S[:, :3], axis=0), axis=1).max() > SAMPLE_STEP_M and n < 10**7:
-            n *= 2  # interpolate distributes the states by motion length, with rounding: refine until <= 0.5 m
-            path = pdef.getSolutionPath()
-            path.interpolate(n)
-            S = _states(path)
+        raw = _states(path)
+        S, stray = vana_owen_samples(space, [path.getState(i) for i in range(path.getStateCount())], SAMPLE_STEP_M)
+        stats["ompl_interpolation_stray_m"] = stray
         P = np.ascontiguousarray(S[:, :3])
         free = segments_free(w.occupancy, P[:-1], P[1:]) if len(P) > 1 else np.ones(0, dtype=bool)
         if not free.all():
@@ -287,7 +284,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
         fly = check_flyable(w, P, rho, pmax)
         stats.update(flyable=fly.ok, flyability=fly.message, max_curvature_1_m=fly.max_curvature_1_m,
                      max_pitch_deg_measured=math.degrees(fly.max_pitch_rad))
-        return done("found", waypoints=waypoints, samples=P, headings_rad=S[:, 3].copy(), pitch_rad=S[:, 4].copy())
+        return done("found", waypoints=raw[:, :3].copy(), samples=P, headings_rad=S[:, 3].copy(), pitch_rad=S[:, 4].copy())
 
 
 def _states(path: Any) -> np.ndarray:
@@ -299,9 +296,48 @@ def _states(path: Any) -> np.ndarray:
     return out
 
 
-def _positions(path: Any) -> np.ndarray:
-    """(N, 3) positions of a PathGeometric's states."""
-    return _states(path)[:, :3].copy()
+def vana_owen_samples(space: Any, states: list[Any], step_m: float) -> tuple[np.ndarray, float]:
+    """Points every <= ``step_m`` on the Vana-Owen curves through consecutive OMPL states, exactly.
+
+    OMPL's ``interpolate(a, b, t)`` places the altitude and pitch at the fraction ``t``
+    of the vertical (s, z) Dubins path's length, but the horizontal position at the
+    fraction ``t`` of the *horizontal* path's length: the two disagree wherever the pitch
+    changes, so its points are off the curve it plans (the vertical profile is squeezed
+    and its curvature exceeds 1/rho).  On the curve, the vertical arc length l has
+    travelled the horizontal distance ``s(l) = int_0^l cos(pitch) dl``.  So for each motion
+    this samples ``t_k = k / n`` (``n = ceil(length / step_m)``) for z and pitch, integrates
+    ``cos(pitch)`` (trapezoid; the pitch is linear in l on the arcs) to ``s_k``, and takes
+    x, y and yaw from OMPL at the horizontal fraction ``s_k / s_n``.
+
+    Returns
+    -------
+    samples : (M, 5) float
+        x, y, z (metres), yaw, pitch (rad); consecutive motions share their end state.
+    stray_m : float
+        The largest distance between OMPL's own interpolated point and the curve's point
+        at the same ``t`` (how far OMPL's interpolation strays).
+    """
+    tmp = space.allocState()
+    rows = [np.array([[states[0][0], states[0][1], states[0][2], states[0].getYaw(), states[0].getPitch()]])]
+    stray = 0.0
+    for a, b in itertools.pairwise(states):
+        length = float(space.distance(a, b))
+        n = max(1, int(math.ceil(length / step_m)))
+        t = np.linspace(0.0, 1.0, n + 1)
+        vert = np.empty((n + 1, 5))
+        for k in range(n + 1):
+            space.interpolate(a, b, float(t[k]), tmp)
+            vert[k] = (tmp[0], tmp[1], tmp[2], tmp.getYaw(), tmp.getPitch())
+        c = np.cos(vert[:, 4])
+        s = np.r_[0.0, np.cumsum(0.5 * (c[1:] + c[:-1]))]
+        u = s / s[-1] if s[-1] > 0 else t
+        out = vert.copy()
+        for k in range(1, n):
+            space.interpolate(a, b, float(u[k]), tmp)
+            out[k, 0], out[k, 1], out[k, 3] = tmp[0], tmp[1], tmp.getYaw()
+        stray = max(stray, float(np.linalg.norm(out[:, :3] - vert[:, :3], axis=1).max()))
+        rows.append(out[1:])
+    return np.vstack(rows), stray
 
 
-__all__ = ["CHECK_STEP_M", "TESTED", "OMPLKinoPlanner"]
+__all__ = ["CHECK_STEP_M", "TESTED", "OMPLKinoPlanner", "vana_owen_samples"]
