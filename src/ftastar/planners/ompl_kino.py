@@ -10,9 +10,14 @@ turning radius rho and climb limit by construction.
 
 * **Validity**: the state's voxel in the *inflated* occupancy (the compiled
   ``world.validity.point_free``; outside the grid = invalid).
-* **Motions**: OMPL's ``VanaOwenMotionValidator`` (the 2.0.1 bindings have no
-  ``DiscreteMotionValidator``) checks states along the curve at most 0.5 m apart
-  (``setStateValidityCheckingResolution``).
+* **Motions**: :class:`~ftastar.planners.ompl_vana_owen.ExactVanaOwenValidator`, a Python
+  ``ob.MotionValidator`` that runs our exact supercover traversal between points <= 0.5 m
+  apart on the *real* Vana-Owen curve (:func:`~ftastar.planners.ompl_vana_owen.motion_samples`).
+  OMPL's own ``VanaOwenMotionValidator`` (the 2.0.1 bindings have no
+  ``DiscreteMotionValidator``) checks OMPL's interpolated points, which stray from the curve
+  (up to ~1.5 m, see :mod:`~ftastar.planners.ompl_vana_owen`): with it, an RRTstar run
+  (``range_m=100``) on a generated world (20 obstacles, seed 3) found a "solution" whose real
+  curve clipped an obstacle.
 * **Objective**: ``MultiOptimizationObjective`` of ``PathLengthOptimizationObjective``
   (weight 1) and a clearance objective of weight 1 whose motion cost is
   ``lam * mean(E) * length``, E the unit safety field of FT-A* sampled every 0.5 m on
@@ -27,16 +32,12 @@ turning radius rho and climb limit by construction.
   ``goal_heading_rad`` when given; when free, the horizontal start -> goal direction
   (reported in ``stats``: ``start_heading_rad``, ``goal_heading_rad``,
   ``goal_heading_given``).  Pitch is 0 at both ends.
-* **The returned path**: OMPL's own ``interpolate`` is not on the curve it plans (it
-  takes the altitude at a fraction of the vertical (s, z) path and the horizontal
-  position at the same fraction of the horizontal path, which disagree where the pitch
-  changes: measured curvature up to ~1.6 / rho on paper-6), so :func:`vana_owen_samples`
-  re-samples each motion on the true curve, <= 0.5 m apart.  That polyline is what we
-  return, so it is re-checked with our exact supercover traversal
-  (``validity.segments_free`` between consecutive samples); a path that fails is status
-  ``failed``, never returned.  ``stats["flyable"]`` is the independent
-  :func:`ftastar.path.verify.check_flyable` verdict of the returned samples and
-  ``stats["ompl_interpolation_stray_m"]`` how far OMPL's interpolation strays.
+* **The returned path** is the real curve through OMPL's solution states, sampled <= 0.5 m
+  apart by the same :func:`~ftastar.planners.ompl_vana_owen.curve_samples` the motion
+  validator checked, and re-checked once more with ``validity.segments_free`` between
+  consecutive samples (a path that fails is status ``failed``, never returned).
+  ``stats["flyable"]`` is the independent :func:`ftastar.path.verify.check_flyable` verdict,
+  ``stats["ompl_interpolation_stray_m"]`` how far OMPL's own interpolation strays from it.
 * No exact solution within the budget is status ``limit`` (a budget stop, not "no path").
 
 ``SST`` is not among the geometric planners of the 2.0.1 bindings (only
@@ -47,7 +48,6 @@ turning radius rho and climb limit by construction.
 
 from __future__ import annotations
 
-import itertools
 import math
 import time
 from typing import Any
@@ -58,7 +58,7 @@ from ..errors import InputError
 from ..formatting import fmt_point
 from ..path.verify import check_flyable
 from ..world.validity import segments_free
-from .base import SAMPLE_STEP_M, PlanningProblem, PlanResult
+from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
 from .ft_astar import FIELD, LAM, field_params_from, problem_field
 from .ompl_common import (
@@ -77,6 +77,7 @@ from .ompl_common import (
     state_checker,
     status_string,
 )
+from .ompl_vana_owen import ExactVanaOwenValidator, curve_samples
 from .params import Param, ParamSet
 
 #: the peers the tests and the benchmark run
@@ -208,7 +209,8 @@ class OMPLKinoPlanner(BudgetedPlanner):
         state_ok(problem.start_m)  # compile (or load) the checkers before OMPL's clock starts
         lookup.segment_mean(problem.start_m, problem.goal_m)
         si.setStateValidityChecker(state_ok)
-        si.setMotionValidator(ob.VanaOwenMotionValidator(si))
+        mv = ExactVanaOwenValidator(si, space, w, CHECK_STEP_M)
+        si.setMotionValidator(mv)
         si.setStateValidityCheckingResolution(CHECK_STEP_M / space.getMaximumExtent())
         si.setup()
 
@@ -248,6 +250,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
         n_vertices = int(pd.numVertices())
         stats: dict[str, Any] = {
             "ompl_status": st_text, "vertices": n_vertices, "state_checks": int(checks[0]),
+            "motion_checks": int(mv.calls), "motion_check_fallbacks": int(mv.fallbacks),
             "clearance_cost_calls": int(clear.calls), "seed": seed, "seed_applied": seed_applied,
             "range_m": float(range_m) if hasattr(planner, "setRange") else None,
             "turning_radius_m": rho, "pitch_limit_deg": math.degrees(pmax), "lam": self.lam,
@@ -271,16 +274,17 @@ class OMPLKinoPlanner(BudgetedPlanner):
         stats["ompl_cost"] = finite_or_none(float(path.cost(obj).value()))
         stats["ompl_states"] = int(path.getStateCount())
         raw = _states(path)
-        S, stray = vana_owen_samples(space, [path.getState(i) for i in range(path.getStateCount())], SAMPLE_STEP_M)
-        stats["ompl_interpolation_stray_m"] = stray
+        S, info = curve_samples(space, [path.getState(i) for i in range(path.getStateCount())], CHECK_STEP_M)
+        stats["ompl_interpolation_stray_m"] = info["stray_m"]
+        stats["fallback_motions"] = info["fallback_motions"]
         P = np.ascontiguousarray(S[:, :3])
         free = segments_free(w.occupancy, P[:-1], P[1:]) if len(P) > 1 else np.ones(0, dtype=bool)
         if not free.all():
             i = int(np.argmin(free))
             stats["colliding_segments"] = int(np.count_nonzero(~free))
-            return done("failed", f"OMPL {self.planner_name}: the interpolated solution leaves free space between "
-                                  f"{fmt_point(np.round(P[i], 3))} and {fmt_point(np.round(P[i + 1], 3))} m "
-                                  "(its interpolation strays from the checked curve); not returned")
+            return done("failed", f"OMPL {self.planner_name}: the solution curve leaves free space between "
+                                  f"{fmt_point(np.round(P[i], 3))} and {fmt_point(np.round(P[i + 1], 3))} m; "
+                                  "not returned")
         fly = check_flyable(w, P, rho, pmax)
         stats.update(flyable=fly.ok, flyability=fly.message, max_curvature_1_m=fly.max_curvature_1_m,
                      max_pitch_deg_measured=math.degrees(fly.max_pitch_rad))
@@ -296,48 +300,4 @@ def _states(path: Any) -> np.ndarray:
     return out
 
 
-def vana_owen_samples(space: Any, states: list[Any], step_m: float) -> tuple[np.ndarray, float]:
-    """Points every <= ``step_m`` on the Vana-Owen curves through consecutive OMPL states, exactly.
-
-    OMPL's ``interpolate(a, b, t)`` places the altitude and pitch at the fraction ``t``
-    of the vertical (s, z) Dubins path's length, but the horizontal position at the
-    fraction ``t`` of the *horizontal* path's length: the two disagree wherever the pitch
-    changes, so its points are off the curve it plans (the vertical profile is squeezed
-    and its curvature exceeds 1/rho).  On the curve, the vertical arc length l has
-    travelled the horizontal distance ``s(l) = int_0^l cos(pitch) dl``.  So for each motion
-    this samples ``t_k = k / n`` (``n = ceil(length / step_m)``) for z and pitch, integrates
-    ``cos(pitch)`` (trapezoid; the pitch is linear in l on the arcs) to ``s_k``, and takes
-    x, y and yaw from OMPL at the horizontal fraction ``s_k / s_n``.
-
-    Returns
-    -------
-    samples : (M, 5) float
-        x, y, z (metres), yaw, pitch (rad); consecutive motions share their end state.
-    stray_m : float
-        The largest distance between OMPL's own interpolated point and the curve's point
-        at the same ``t`` (how far OMPL's interpolation strays).
-    """
-    tmp = space.allocState()
-    rows = [np.array([[states[0][0], states[0][1], states[0][2], states[0].getYaw(), states[0].getPitch()]])]
-    stray = 0.0
-    for a, b in itertools.pairwise(states):
-        length = float(space.distance(a, b))
-        n = max(1, int(math.ceil(length / step_m)))
-        t = np.linspace(0.0, 1.0, n + 1)
-        vert = np.empty((n + 1, 5))
-        for k in range(n + 1):
-            space.interpolate(a, b, float(t[k]), tmp)
-            vert[k] = (tmp[0], tmp[1], tmp[2], tmp.getYaw(), tmp.getPitch())
-        c = np.cos(vert[:, 4])
-        s = np.r_[0.0, np.cumsum(0.5 * (c[1:] + c[:-1]))]
-        u = s / s[-1] if s[-1] > 0 else t
-        out = vert.copy()
-        for k in range(1, n):
-            space.interpolate(a, b, float(u[k]), tmp)
-            out[k, 0], out[k, 1], out[k, 3] = tmp[0], tmp[1], tmp.getYaw()
-        stray = max(stray, float(np.linalg.norm(out[:, :3] - vert[:, :3], axis=1).max()))
-        rows.append(out[1:])
-    return np.vstack(rows), stray
-
-
-__all__ = ["CHECK_STEP_M", "TESTED", "OMPLKinoPlanner", "vana_owen_samples"]
+__all__ = ["CHECK_STEP_M", "TESTED", "OMPLKinoPlanner"]
