@@ -72,6 +72,12 @@ def field_mean_on_segment(slot, data, shape, origin, res, block, nblocks, fslot,
     return acc / (n + 1)
 
 
+# typed handles for the annotated callers below (mypy does not see through numba's Dispatcher)
+_state_free_c: Callable[..., bool] = state_free
+_field_value_c: Callable[..., float] = field_value
+_field_mean_c: Callable[..., float] = field_mean_on_segment
+
+
 class FieldLookup:
     """``lookup(x, y, z)``: a :class:`~ftastar.fields.safety.SafetyField`'s value at a point, compiled.
 
@@ -87,24 +93,24 @@ class FieldLookup:
 
     def __call__(self, x: float, y: float, z: float) -> float:
         v = self._view
-        val = field_value(*self._occ, v.slot, v.data, v.need, x, y, z)
+        val = _field_value_c(*self._occ, v.slot, v.data, v.need, x, y, z)
         if v.need[0] > 0:
             self._field.fill_blocks(needed_blocks(v))
             self.fills += 1
             self._view = v = self._field.view()
-            val = field_value(*self._occ, v.slot, v.data, v.need, x, y, z)
+            val = _field_value_c(*self._occ, v.slot, v.data, v.need, x, y, z)
         return val
 
     def segment_mean(self, a: Any, b: Any, step_m: float = 0.5) -> float:
         """Mean value over points every <= ``step_m`` on the segment a -> b (metres; ends included)."""
         v = self._view
         args = (float(a[0]), float(a[1]), float(a[2]), float(b[0]), float(b[1]), float(b[2]), float(step_m))
-        val = field_mean_on_segment(*self._occ, v.slot, v.data, v.need, *args)
+        val = _field_mean_c(*self._occ, v.slot, v.data, v.need, *args)
         if v.need[0] > 0:
             self._field.fill_blocks(needed_blocks(v))
             self.fills += 1
             self._view = v = self._field.view()
-            val = field_mean_on_segment(*self._occ, v.slot, v.data, v.need, *args)
+            val = _field_mean_c(*self._occ, v.slot, v.data, v.need, *args)
         return val
 
 
@@ -113,7 +119,7 @@ def state_checker(world: Any) -> Callable[[Any], bool]:
     occ = tuple(world.occupancy)
 
     def ok(s: Any) -> bool:
-        return state_free(*occ, s[0], s[1], s[2])
+        return _state_free_c(*occ, s[0], s[1], s[2])
 
     return ok
 

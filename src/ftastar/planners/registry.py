@@ -78,6 +78,15 @@ def _param_names(cls: Any) -> list[str]:
     return [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "args", "kwargs")]
 
 
+def _kino_module() -> Any:
+    """:mod:`ftastar.planners.ompl_kino`, imported by name like the built-in planners (it uses FT-A*'s
+    field parameters, so a direct import would make the registry depend on a planner)."""
+    try:
+        return importlib.import_module("ftastar.planners.ompl_kino")
+    except ImportError:
+        raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
+
+
 def make_planner(name: str, **params: Any) -> Planner:
     """Instantiate a planner by name with keyword parameters.
 
@@ -94,11 +103,7 @@ def make_planner(name: str, **params: Any) -> Planner:
             raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
         return OMPLPlanner(name[5:], **params)
     if name.startswith("ompl-kino:"):
-        try:
-            from .ompl_kino import OMPLKinoPlanner
-        except ImportError:
-            raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
-        return OMPLKinoPlanner(name[10:], **params)
+        return _kino_module().OMPLKinoPlanner(name[10:], **params)
     cls = planner_class(name)
     if isinstance(getattr(cls, "params", None), ParamSet):
         return cls(**params)  # declared parameters validate themselves
@@ -123,14 +128,13 @@ def describe_params(name: str) -> str:
         return (f"{name} parameters:\n{OMPLPlanner.params.describe()}\n  and the OMPL planner's own settings "
                 f"(snake_case of its set<Name> methods): {own}")
     if name.startswith("ompl-kino:"):
-        from .ompl_kino import TESTED, OMPLKinoPlanner
-
-        OMPLKinoPlanner(name[10:])  # validates the name
-        own = ", ".join(OMPLKinoPlanner.planner_settings(name[10:])) or "none"
+        kino = _kino_module()
+        kino.OMPLKinoPlanner(name[10:])  # validates the name
+        own = ", ".join(kino.OMPLKinoPlanner.planner_settings(name[10:])) or "none"
         return (f"{name}: OMPL planner in the Vana-Owen (Dubins-airplane) state space, objective length + "
-                f"lam x safety field\nparameters:\n{OMPLKinoPlanner.params.describe()}\n  and the OMPL planner's "
-                f"own settings (snake_case of its set<Name> methods): {own}\n  tested planners: "
-                f"{', '.join('ompl-kino:' + t for t in TESTED)} (SST is not in OMPL 2.0.1's geometric bindings)")
+                f"lam x safety field\nparameters:\n{kino.OMPLKinoPlanner.params.describe()}\n  and the OMPL "
+                f"planner's own settings (snake_case of its set<Name> methods): {own}\n  tested planners: "
+                f"{', '.join('ompl-kino:' + t for t in kino.TESTED)} (SST is not in OMPL 2.0.1's geometric bindings)")
     cls = planner_class(name)
     doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
     if isinstance(getattr(cls, "params", None), ParamSet):
