@@ -73,8 +73,11 @@ def test_fast_peers_find_flyable_paths(generated, name):
     assert_flyable(generated, res)
     st = res.stats
     d = generated.goal_m - generated.start_m
-    assert st["start_heading_rad"] == pytest.approx(math.atan2(d[1], d[0]))
-    assert st["goal_heading_given"] is False
+    # a free end is offered 8 yaws, evenly spaced from the direct direction; the path leaves on one of them
+    k = (st["start_heading_rad"] - math.atan2(d[1], d[0])) / (math.pi / 4)
+    assert abs(k - round(k)) < 1e-9
+    assert st["start_heading_rad"] == pytest.approx(res.headings_rad[0])
+    assert st["goal_heading_given"] is False and st["start_heading_given"] is False
     assert st["ompl_status"] == "Exact solution" and st["vertices"] > 0
     assert res.pitch_rad is not None and np.abs(res.pitch_rad).max() <= generated.limits.max_pitch_rad + 1e-9
 
@@ -86,6 +89,16 @@ def test_goal_heading_is_honoured(generated):
     res = make_planner("ompl-kino:RRT", max_time_s=3).plan(pb)
     assert_flyable(pb, res, goal_heading=want)
     assert res.headings_rad[0] == pytest.approx(-math.pi / 4)
+
+
+def test_one_free_heading_is_the_direct_direction(generated):
+    res = make_planner("ompl-kino:RRT", max_time_s=3, free_headings=1).plan(generated)
+    d = generated.goal_m - generated.start_m
+    assert res.stats["free_headings"] == 1
+    assert res.found, res.message
+    if res.found:
+        assert res.headings_rad[0] == pytest.approx(math.atan2(d[1], d[0]))
+        assert res.stats["goal_heading_rad"] == pytest.approx(math.atan2(d[1], d[0]))
 
 
 def test_turning_radius_override_is_the_one_checked(generated):
@@ -156,6 +169,7 @@ def test_walled_off_goal_is_a_budget_stop_not_a_crash():
     ("ompl-kino:RRTstar", {"turning_radius_m": -3.0}, "planner.turning_radius_m"),
     ("ompl-kino:RRTstar", {"pitch_limit_deg": 90.0}, "planner.pitch_limit_deg"),
     ("ompl-kino:RRTstar", {"lam": -1.0}, "planner.lam"),
+    ("ompl-kino:RRTstar", {"free_headings": 0}, "planner.free_headings"),
     ("ompl-kino:RRTstar", {"no_such_setting": 1}, "planner.no_such_setting"),
     ("ompl-kino:BITstar", {"range_m": 10.0}, "planner.range_m"),
     ("ompl-kino:RRTstar", {"field": {"sigma_m": -1.0}}, "planner.field.sigma_m"),

@@ -11,8 +11,10 @@ turning radius rho and climb limit by construction.
 * **Validity**: the state's voxel in the *inflated* occupancy (the compiled
   ``world.validity.point_free``; outside the grid = invalid).
 * **Motions**: :class:`~ftastar.planners.ompl_vana_owen.ExactVanaOwenValidator`, a Python
-  ``ob.MotionValidator`` that runs our exact supercover traversal between points <= 0.5 m
-  apart on the *real* Vana-Owen curve (:func:`~ftastar.planners.ompl_vana_owen.motion_samples`).
+  ``ob.MotionValidator`` that refuses a curve whose pitch leaves the limit (OMPL's solver
+  bounds only the first vertical arc; the last can loop through the vertical) and runs our
+  exact supercover traversal between points <= 0.5 m apart on the *real* Vana-Owen curve
+  (:func:`~ftastar.planners.ompl_vana_owen.motion_samples`).
   OMPL's own ``VanaOwenMotionValidator`` (the 2.0.1 bindings have no
   ``DiscreteMotionValidator``) checks OMPL's interpolated points, which stray from the curve
   (up to ~1.5 m, see :mod:`~ftastar.planners.ompl_vana_owen`): with it, an RRTstar run
@@ -29,9 +31,14 @@ turning radius rho and climb limit by construction.
   overrides ``motionCost``, which is dispatched.  Its cost-to-go heuristic is zero,
   so the sum stays admissible (the length heuristic is OMPL's).
 * **Headings**: OMPL needs a yaw at both ends.  ``problem.start_heading_rad`` /
-  ``goal_heading_rad`` when given; when free, the horizontal start -> goal direction
-  (reported in ``stats``: ``start_heading_rad``, ``goal_heading_rad``,
-  ``goal_heading_given``).  Pitch is 0 at both ends.
+  ``goal_heading_rad`` when given; when free, ``free_headings`` (default 8) yaws evenly
+  spaced from the horizontal start -> goal direction, as several start states (a tree
+  rooted at each) and an ``ob.GoalStates`` goal.  One yaw (the direct direction, as first
+  planned) strands the planners in clutter: on generated worlds of 80 obstacles the start
+  often faces an obstacle closer than a turn can avoid, and RRT/RRT*/KPIECE1 never left the
+  start in 10 s.  ``stats``: ``start_heading_rad`` / ``goal_heading_rad`` (of the returned
+  path; None before one is found with a free end), ``start_heading_given``,
+  ``goal_heading_given``.  Pitch is 0 at both ends.
 * **The returned path** is the real curve through OMPL's solution states, sampled <= 0.5 m
   apart by the same :func:`~ftastar.planners.ompl_vana_owen.curve_samples` the motion
   validator checked, and re-checked once more with ``validity.segments_free`` between
@@ -131,6 +138,8 @@ class OMPLKinoPlanner(BudgetedPlanner):
               lo=0.0, hi=90.0, lo_open=True, hi_open=True, optional=True),
         Param("range_m", "float", None, "steering range (setRange), metres; null = 4 x the turning radius",
               lo=0.0, lo_open=True, optional=True),
+        Param("free_headings", "int", 8, "yaws offered at an end whose heading is free (evenly spaced from the "
+              "direct start -> goal direction; 1 = that direction only)", lo=1, hi=360),
         LAM, FIELD, SEED,
     )
 
@@ -179,6 +188,14 @@ class OMPLKinoPlanner(BudgetedPlanner):
             raise InputError("vehicle.max_pitch", f"must be in (0, 90) deg, got {math.degrees(pitch):g} deg")
         return float(rho), float(pitch)
 
+    def end_yaws(self, given: float | None, direct: float) -> list[float]:
+        """The yaws offered to OMPL at one end: the given heading, else ``free_headings`` evenly
+        spaced ones starting with the direct start -> goal direction."""
+        if given is not None:
+            return [float(given)]
+        n = int(self.free_headings)
+        return [math.remainder(direct + 2.0 * math.pi * k / n, 2.0 * math.pi) for k in range(n)]
+
     @staticmethod
     def headings(problem: PlanningProblem) -> tuple[float, float]:
         """(start yaw, goal yaw) rad: the problem's, else the horizontal start -> goal direction."""
@@ -209,20 +226,36 @@ class OMPLKinoPlanner(BudgetedPlanner):
         state_ok(problem.start_m)  # compile (or load) the checkers before OMPL's clock starts
         lookup.segment_mean(problem.start_m, problem.goal_m)
         si.setStateValidityChecker(state_ok)
-        mv = ExactVanaOwenValidator(si, space, w, CHECK_STEP_M)
+        mv = ExactVanaOwenValidator(si, space, w, CHECK_STEP_M, pmax)
         si.setMotionValidator(mv)
         si.setStateValidityCheckingResolution(CHECK_STEP_M / space.getMaximumExtent())
         si.setup()
 
         yaw0, yaw1 = self.headings(problem)
-        start, goal = space.allocState(), space.allocState()
-        for st, p, yaw in ((start, problem.start_m, yaw0), (goal, problem.goal_m, yaw1)):
+        start_yaws = self.end_yaws(problem.start_heading_rad, yaw0)
+        goal_yaws = self.end_yaws(problem.goal_heading_rad, yaw1)
+        keep = []  # OMPL keeps raw pointers to these states: they must outlive the solve
+
+        def pose(p: np.ndarray, yaw: float) -> Any:
+            st = space.allocState()
             for a in range(3):
                 st[a] = float(p[a])
-            st.setYaw(yaw)
+            st.setYaw(float(yaw))
             st.setPitch(0.0)
+            keep.append(st)
+            return st
+
         pdef = ob.ProblemDefinition(si)
-        pdef.setStartAndGoalStates(start, goal)
+        for yaw in start_yaws:
+            pdef.addStartState(pose(problem.start_m, yaw))
+        if len(goal_yaws) == 1:
+            pdef.setGoalState(pose(problem.goal_m, goal_yaws[0]))
+        else:
+            goals = ob.GoalStates(si)
+            for yaw in goal_yaws:
+                goals.addState(pose(problem.goal_m, yaw))
+            keep.append(goals)
+            pdef.setGoal(goals)
         obj = ob.MultiOptimizationObjective(si)
         obj.addObjective(ob.PathLengthOptimizationObjective(si), 1.0)
         clear = ClearanceObjective(si, space, lookup, self.lam)
@@ -251,11 +284,15 @@ class OMPLKinoPlanner(BudgetedPlanner):
         stats: dict[str, Any] = {
             "ompl_status": st_text, "vertices": n_vertices, "state_checks": int(checks[0]),
             "motion_checks": int(mv.calls), "motion_check_fallbacks": int(mv.fallbacks),
+            "pitch_refusals": int(mv.pitch_refusals),
             "clearance_cost_calls": int(clear.calls), "seed": seed, "seed_applied": seed_applied,
             "range_m": float(range_m) if hasattr(planner, "setRange") else None,
             "turning_radius_m": rho, "pitch_limit_deg": math.degrees(pmax), "lam": self.lam,
-            "start_heading_rad": yaw0, "goal_heading_rad": yaw1,
+            "start_heading_rad": yaw0 if len(start_yaws) == 1 else None,
+            "goal_heading_rad": yaw1 if len(goal_yaws) == 1 else None,
+            "start_heading_given": problem.start_heading_rad is not None,
             "goal_heading_given": problem.goal_heading_rad is not None,
+            "free_headings": int(self.free_headings),
             "field_fills": lookup.fills,
         }
         if hasattr(planner, "numIterations"):
@@ -277,7 +314,12 @@ class OMPLKinoPlanner(BudgetedPlanner):
         S, info = curve_samples(space, [path.getState(i) for i in range(path.getStateCount())], CHECK_STEP_M)
         stats["ompl_interpolation_stray_m"] = info["stray_m"]
         stats["fallback_motions"] = info["fallback_motions"]
+        stats["start_heading_rad"], stats["goal_heading_rad"] = float(S[0, 3]), float(S[-1, 3])
         P = np.ascontiguousarray(S[:, :3])
+        if np.abs(S[:, 4]).max() > pmax * (1.0 + 1e-9) + 1e-12:
+            return done("failed", f"OMPL {self.planner_name}: the solution curve's pitch reaches "
+                                  f"{math.degrees(np.abs(S[:, 4]).max()):.1f} deg > {math.degrees(pmax):.1f} deg; "
+                                  "not returned")
         free = segments_free(w.occupancy, P[:-1], P[1:]) if len(P) > 1 else np.ones(0, dtype=bool)
         if not free.all():
             i = int(np.argmin(free))

@@ -20,6 +20,7 @@ it falls back to OMPL's own ``interpolate``, corrected by integrating ``cos(pitc
 along the vertical path (exact up to the trapezoid rule; 2 OMPL calls per point).
 
 :class:`ExactVanaOwenValidator` is a Python ``ob.MotionValidator`` whose ``checkMotion``
+refuses curves whose pitch leaves the limit (OMPL's solver can return vertical loops) and
 runs our exact supercover traversal (``world.validity.segments_free``) between the
 consecutive points of :func:`motion_samples` -- the points the planner returns -- so what
 OMPL accepts is what we return.
@@ -179,15 +180,23 @@ def curve_samples(space: Any, states: list[Any], step_m: float) -> tuple[np.ndar
 if HAVE_OMPL:
 
     class ExactVanaOwenValidator(ob.MotionValidator):
-        """checkMotion: our exact traversal between the points of :func:`motion_samples` (step 0.5 m)."""
+        """checkMotion: the curve's pitch within the limit, and our exact traversal between its points.
 
-        def __init__(self, si: Any, space: Any, world: Any, step_m: float):
+        The points are those of :func:`motion_samples` every <= ``step_m``.  OMPL's solver
+        bounds the pitch of the vertical path's first arc only: its last arc can swing
+        through the vertical (a loop in the (s, z) plane, pitch up to +-pi), a curve no
+        vehicle flies; such motions are refused (counted in ``pitch_refusals``).
+        """
+
+        def __init__(self, si: Any, space: Any, world: Any, step_m: float, max_pitch_rad: float):
             super().__init__(si)
             self._space = space
             self._occ = world.occupancy
             self._step = float(step_m)
+            self._pmax = float(max_pitch_rad) * (1.0 + 1e-9) + 1e-12
             self.calls = 0
             self.fallbacks = 0
+            self.pitch_refusals = 0
 
         def checkMotion(self, s1: Any, s2: Any) -> bool:
             self.calls += 1
@@ -195,6 +204,9 @@ if HAVE_OMPL:
             if kind == "none":
                 return False
             self.fallbacks += kind == "fallback"
+            if np.abs(S[:, 4]).max() > self._pmax:
+                self.pitch_refusals += 1
+                return False
             P = np.ascontiguousarray(S[:, :3])
             return bool(segments_free(self._occ, P[:-1], P[1:]).all())
 
