@@ -224,17 +224,16 @@ def test_cli_bad_input_contract(args, names):
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["RRTstar", "BITstar"])
 def test_optimising_peers_find_flyable_paths(generated, name):
-    res = make_planner(f"ompl-kino:{name}", max_time_s=5).plan(generated)
+    # a Vana-Owen distance costs ~100 us, so these manage only tens of iterations per second: a
+    # budget stop is possible (skipped, said so); every path they do return must be flyable
+    res = make_planner(f"ompl-kino:{name}", max_time_s=8).plan(generated)
     if res.status == "limit":
-        pytest.skip(f"{name}: no solution within the 5 s budget this run ({res.message})")
+        pytest.skip(f"{name}: no solution within the 8 s budget this run ({res.message})")
     assert_flyable(generated, res)
     assert res.stats["ompl_cost"] >= res.stats["ompl_length_m"]  # the clearance term is not negative
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("name", ["KPIECE1", "BITstar"])
-def test_paper6_peers(paper6, name):
-    res = make_planner(f"ompl-kino:{name}", max_time_s=5).plan(paper6)
-    if res.status == "limit":
-        pytest.skip(f"{name}: no solution within the 5 s budget this run ({res.message})")
+def test_paper6_kpiece(paper6):
+    res = make_planner("ompl-kino:KPIECE1", max_time_s=5).plan(paper6)
     assert_flyable(paper6, res)

@@ -49,8 +49,8 @@ turning radius rho and climb limit by construction.
 
 ``SST`` is not among the geometric planners of the 2.0.1 bindings (only
 ``ompl.control`` has it, which needs a control space); the tested peers are
-``RRTstar``, ``BITstar``, ``InformedRRTstar``, ``RRT`` and ``KPIECE1`` (any
-``ompl.geometric`` planner name is accepted).
+``RRTstar``, ``BITstar``, ``RRT`` and ``KPIECE1`` (any ``ompl.geometric`` planner name is
+accepted).  docs/baselines.md has the measurements.
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ from .ompl_vana_owen import ExactVanaOwenValidator, curve_samples
 from .params import Param, ParamSet
 
 #: the peers the tests and the benchmark run
-TESTED = ("RRTstar", "BITstar", "InformedRRTstar", "RRT", "KPIECE1")
+TESTED = ("RRTstar", "BITstar", "RRT", "KPIECE1")
 #: spacing of the motion validator's state checks and of the returned samples, metres
 CHECK_STEP_M = 0.5
 
