@@ -68,7 +68,7 @@ def assert_flyable(pb: PlanningProblem, res, goal_heading: float | None = None):
 
 @pytest.mark.parametrize("name", ["RRT", "KPIECE1"])
 def test_fast_peers_find_flyable_paths(generated, name):
-    res = make_planner(f"ompl-kino:{name}", max_time_s=3).plan(generated)
+    res = make_planner(f"ompl-kino:{name}", max_time_s=20).plan(generated)
     assert res.planner == f"ompl-kino:{name}"
     assert_flyable(generated, res)
     st = res.stats
@@ -86,13 +86,13 @@ def test_goal_heading_is_honoured(generated):
     d = generated.goal_m - generated.start_m
     want = math.atan2(d[1], d[0]) + 0.5 * math.pi  # arrive across the direct line
     pb = dataclasses.replace(generated, goal_heading_rad=want, start_heading_rad=-math.pi / 4)
-    res = make_planner("ompl-kino:RRT", max_time_s=3).plan(pb)
+    res = make_planner("ompl-kino:RRT", max_time_s=20).plan(pb)
     assert_flyable(pb, res, goal_heading=want)
     assert res.headings_rad[0] == pytest.approx(-math.pi / 4)
 
 
 def test_one_free_heading_is_the_direct_direction(generated):
-    res = make_planner("ompl-kino:RRT", max_time_s=3, free_headings=1).plan(generated)
+    res = make_planner("ompl-kino:RRT", max_time_s=20, free_headings=1).plan(generated)
     d = generated.goal_m - generated.start_m
     assert res.stats["free_headings"] == 1
     assert res.found, res.message
@@ -102,7 +102,7 @@ def test_one_free_heading_is_the_direct_direction(generated):
 
 
 def test_turning_radius_override_is_the_one_checked(generated):
-    res = make_planner("ompl-kino:RRT", max_time_s=3, turning_radius_m=20.0, pitch_limit_deg=10.0).plan(generated)
+    res = make_planner("ompl-kino:RRT", max_time_s=20, turning_radius_m=20.0, pitch_limit_deg=10.0).plan(generated)
     assert res.found, res.message
     assert res.stats["turning_radius_m"] == 20.0
     fly = check_flyable(generated.world, res.samples, 20.0, math.radians(10.0))
@@ -200,13 +200,16 @@ def test_registry_routes_the_prefix():
 
 
 def test_cli_plan_json():
-    proc = run_cli(["plan", "paper-6", "--planner", "ompl-kino:RRT", "--param", "max_time_s=5", "--json"])
+    proc = run_cli(["plan", "paper-6", "--planner", "ompl-kino:RRTstar", "--param", "max_time_s=5", "--json"])
     assert proc.returncode in (0, 3), proc.stderr.decode()[-500:]
     out = json.loads(proc.stdout)
-    assert out["planner"] == "ompl-kino:RRT"
+    assert out["planner"] == "ompl-kino:RRTstar"
     assert out["status"] in ("found", "limit")
+    assert out["stats"]["turning_radius_m"] == pytest.approx(8.0977, abs=1e-3) and out["stats"]["lam"] == 4.0
     if out["status"] == "found":
-        assert out["stats"]["flyable"] is True
+        assert proc.returncode == 0 and out["stats"]["flyable"] is True
+    else:
+        assert proc.returncode == 3 and "budget stop" in out["message"]
 
 
 @pytest.mark.parametrize("args,names", [

@@ -48,15 +48,15 @@ from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
 from .ompl_common import (
     HAVE_OMPL,
+    apply_settings,
     available_planners,
     box_bounds,
-    camel,
     ob,
     og,
     ou,
     planner_settings,
     seed_once,
-    snake,
+    split_settings,
     state_checker,
     status_string,
 )
@@ -128,16 +128,7 @@ class OMPLPlanner(BudgetedPlanner):
         self.planner_name = planner_name
         self.name = f"ompl:{planner_name}"
         self._cls = getattr(og, planner_name)
-        setters = self.planner_settings(planner_name)
-        own = {k: v for k, v in values.items() if k in self.params}
-        self._setters = {}
-        for k, v in values.items():
-            if k in self.params:
-                continue
-            if k not in setters:
-                raise InputError(f"planner.{k}", f"unknown parameter for OMPL planner {planner_name}; allowed: "
-                                 f"{', '.join(setters) or 'none'} (plus {', '.join(self.params.names())})")
-            self._setters["set" + camel(k)] = v
+        own, self._setters = split_settings(planner_name, values, self.params)
         super().__init__(**own)
 
     def check(self) -> None:
@@ -185,12 +176,7 @@ class OMPLPlanner(BudgetedPlanner):
         planner = self._cls(si)
         if self.range_m is not None:
             planner.setRange(float(self.range_m))
-        for meth, v in self._setters.items():
-            try:
-                getattr(planner, meth)(v)
-            except TypeError as err:
-                raise InputError(f"planner.{snake(meth[3:])}",
-                                 f"bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
+        apply_settings(planner, self.planner_name, self._setters)
         planner.setProblemDefinition(pdef)
         planner.setup()
         t_search = time.perf_counter()

@@ -17,6 +17,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..errors import InputError
 from ..numba_cache import key_cache_on_sources
 from ..world.validity import FieldView, Occupancy, block_of, field_at_block, inside, needed_blocks
 from ..world.validity import point_free as _point_free
@@ -166,6 +167,33 @@ def planner_settings(cls: Any, skip: tuple[str, ...] = ()) -> list[str]:
     """The snake_case names of an OMPL planner class's own settings (its ``set<Name>`` methods)."""
     hidden = ("setName", "setProblemDefinition", "setup", "setRange", "setProjectionEvaluator", *skip)
     return sorted(snake(m[3:]) for m in dir(cls) if m.startswith("set") and m not in hidden)
+
+
+def split_settings(planner_name: str, values: dict[str, Any], declared: Any) -> tuple[dict[str, Any], dict[str, Any]]:
+    """(our declared parameters, ``{"set<Name>": value}`` of the OMPL planner's own settings).
+
+    Raises InputError naming ``planner.<key>`` for a key that is neither.
+    """
+    allowed = planner_settings(getattr(og, planner_name))
+    own = {k: v for k, v in values.items() if k in declared}
+    setters = {}
+    for k, v in values.items():
+        if k in declared:
+            continue
+        if k not in allowed:
+            raise InputError(f"planner.{k}", f"unknown parameter for OMPL planner {planner_name}; allowed: "
+                             f"{', '.join(allowed) or 'none'} (plus {', '.join(declared.names())})")
+        setters["set" + camel(k)] = v
+    return own, setters
+
+
+def apply_settings(planner: Any, planner_name: str, setters: dict[str, Any]) -> None:
+    """Call each ``set<Name>(value)`` on an OMPL planner (InputError naming the setting on a bad value)."""
+    for meth, v in setters.items():
+        try:
+            getattr(planner, meth)(v)
+        except TypeError as err:
+            raise InputError(f"planner.{snake(meth[3:])}", f"bad value {v!r} for {planner_name}.{meth} ({err})") from None
 
 
 def box_bounds(grid: Any) -> Any:

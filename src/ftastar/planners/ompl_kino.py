@@ -71,16 +71,16 @@ from .ft_astar import FIELD, LAM, field_params_from, problem_field
 from .ompl_common import (
     HAVE_OMPL,
     FieldLookup,
+    apply_settings,
     available_planners,
     box_bounds,
-    camel,
     finite_or_none,
     ob,
     og,
     ou,
     planner_settings,
     seed_once,
-    snake,
+    split_settings,
     state_checker,
     status_string,
 )
@@ -154,16 +154,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
         self.planner_name = planner_name
         self.name = f"ompl-kino:{planner_name}"
         self._cls = getattr(og, planner_name)
-        setters = self.planner_settings(planner_name)
-        own = {k: v for k, v in values.items() if k in self.params}
-        self._setters = {}
-        for k, v in values.items():
-            if k in self.params:
-                continue
-            if k not in setters:
-                raise InputError(f"planner.{k}", f"unknown parameter for OMPL planner {planner_name}; allowed: "
-                                 f"{', '.join(setters) or 'none'} (plus {', '.join(self.params.names())})")
-            self._setters["set" + camel(k)] = v
+        own, self._setters = split_settings(planner_name, values, self.params)
         super().__init__(**own)
 
     def check(self) -> None:
@@ -266,12 +257,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
         range_m = self.range_m if self.range_m is not None else 4.0 * rho
         if hasattr(planner, "setRange"):
             planner.setRange(float(range_m))
-        for meth, v in self._setters.items():
-            try:
-                getattr(planner, meth)(v)
-            except TypeError as err:
-                raise InputError(f"planner.{snake(meth[3:])}",
-                                 f"bad value {v!r} for {self.planner_name}.{meth} ({err})") from None
+        apply_settings(planner, self.planner_name, self._setters)
         planner.setProblemDefinition(pdef)
         planner.setup()
         t_search = time.perf_counter()
