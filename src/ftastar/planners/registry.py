@@ -49,7 +49,7 @@ def _load_all() -> None:
 
 
 def planner_names() -> list[str]:
-    """Names of the registered planners (OMPL planners are ``ompl:<Name>`` on top)."""
+    """Names of the registered planners (OMPL planners are ``ompl:<Name>`` and ``ompl-kino:<Name>`` on top)."""
     _load_all()
     return sorted(_REGISTRY)
 
@@ -58,13 +58,14 @@ def planner_class(name: str) -> Any:
     """The registered class of planner ``name`` (InputError for an unknown name)."""
     _load_all()
     if name not in _REGISTRY:
-        raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>")
+        raise InputError("planner", f"unknown planner {name!r}; available: {', '.join(sorted(_REGISTRY))}, ompl:<Name>, "
+                         "ompl-kino:<Name>")
     return _REGISTRY[name]
 
 
 def is_stochastic(name: str) -> bool:
     """True when the planner draws random numbers (declares a ``seed``); every OMPL planner does."""
-    if name.startswith("ompl:"):
+    if name.startswith(("ompl:", "ompl-kino:")):
         return True
     _load_all()
     cls = _REGISTRY.get(name)
@@ -76,6 +77,15 @@ def _param_names(cls: Any) -> list[str]:
     if isinstance(getattr(cls, "params", None), ParamSet):
         return cls.params.names()
     return [p for p in inspect.signature(cls.__init__).parameters if p not in ("self", "args", "kwargs")]
+
+
+def _kino_module() -> Any:
+    """:mod:`ftastar.planners.ompl_kino`, imported by name like the built-in planners (it uses FT-A*'s
+    field parameters, so a direct import would make the registry depend on a planner)."""
+    try:
+        return importlib.import_module("ftastar.planners.ompl_kino")
+    except ImportError:
+        raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
 
 
 def make_planner(name: str, **params: Any) -> Planner:
@@ -93,6 +103,8 @@ def make_planner(name: str, **params: Any) -> Planner:
         except ImportError:
             raise InputError("planner", "OMPL planners need the optional extra: pip install 'ftastar[ompl]'") from None
         return OMPLPlanner(name[5:], **params)
+    if name.startswith("ompl-kino:"):
+        return _kino_module().OMPLKinoPlanner(name[10:], **params)
     cls = planner_class(name)
     if isinstance(getattr(cls, "params", None), ParamSet):
         return cls(**params)  # declared parameters validate themselves
@@ -116,6 +128,14 @@ def describe_params(name: str) -> str:
         own = ", ".join(OMPLPlanner.planner_settings(name[5:])) or "none"
         return (f"{name} parameters:\n{OMPLPlanner.params.describe()}\n  and the OMPL planner's own settings "
                 f"(snake_case of its set<Name> methods): {own}")
+    if name.startswith("ompl-kino:"):
+        kino = _kino_module()
+        kino.OMPLKinoPlanner(name[10:])  # validates the name
+        own = ", ".join(kino.OMPLKinoPlanner.planner_settings(name[10:])) or "none"
+        return (f"{name}: OMPL planner in the Vana-Owen (Dubins-airplane) state space, objective length + "
+                f"lam x safety field\nparameters:\n{kino.OMPLKinoPlanner.params.describe()}\n  and the OMPL "
+                f"planner's own settings (snake_case of its set<Name> methods): {own}\n  tested planners: "
+                f"{', '.join('ompl-kino:' + t for t in kino.TESTED)} (SST is not in OMPL 2.0.1's geometric bindings)")
     cls = planner_class(name)
     doc = (cls.__doc__ or "").strip().splitlines()[0] if cls.__doc__ else ""
     if isinstance(getattr(cls, "params", None), ParamSet):
@@ -125,7 +145,7 @@ def describe_params(name: str) -> str:
 
 def is_builtin(name: str) -> bool:
     """True for planners that ship with ftastar (not registered by a user's or a test's module)."""
-    if name.startswith("ompl:"):
+    if name.startswith(("ompl:", "ompl-kino:")):
         return True
     _load_all()
     cls = _REGISTRY.get(name)
