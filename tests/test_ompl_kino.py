@@ -205,7 +205,7 @@ def test_cli_plan_json():
     out = json.loads(proc.stdout)
     assert out["planner"] == "ompl-kino:RRTstar"
     assert out["status"] in ("found", "limit")
-    assert out["stats"]["turning_radius_m"] == pytest.approx(8.0977, abs=1e-3) and out["stats"]["lam"] == 4.0
+    assert out["stats"]["turning_radius_m"] == pytest.approx(8.0977, abs=1e-3) and out["stats"]["lam"] == 1.0
     if out["status"] == "found":
         assert proc.returncode == 0 and out["stats"]["flyable"] is True
     else:

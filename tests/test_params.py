@@ -131,7 +131,8 @@ def test_fallback_runs_with_search_parameters_given(small_setup):
     assert "paper_search_failure" not in off.plan(small_setup.problem).stats
 
 
-@pytest.mark.parametrize("planner", ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "rrt", "eaco"])
+@pytest.mark.parametrize("planner", ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "hybrid-ft-astar",
+                                     "rrt", "eaco"])
 def test_results_carry_only_json_stats(small_setup, planner):
     params = {"max_iterations": 20} if planner == "eaco" else {}
     res = make_planner(planner, **params).plan(small_setup.problem)
@@ -152,8 +153,8 @@ def test_the_safety_field_is_cached_by_the_world_and_released(small_setup):
     assert w.caches.safety_field is None
 
 
-@pytest.mark.parametrize("planner", ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "rrt", "rrt-star",
-                                     "aco", "eaco", "ompl:RRTstar"])
+@pytest.mark.parametrize("planner", ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "hybrid-ft-astar",
+                                     "rrt", "rrt-star", "aco", "eaco", "ompl:RRTstar"])
 def test_start_equal_to_goal_is_a_zero_length_plan(small_setup, planner):
     p = small_setup.problem
     prob = PlanningProblem(p.world, p.start_m, p.start_m.copy(), p.limits)

@@ -37,8 +37,9 @@ def run(args: argparse.Namespace) -> int:
     known = planner_names()
     planners = args.planners or [p for p in PAPER_PLANNERS if p in known]
     for p in planners:
-        if p not in known and not p.startswith("ompl:"):
-            raise InputError("--planners", f"unknown planner {p!r}; available: {', '.join(known)}, ompl:<Name>")
+        if p not in known and not p.startswith(("ompl:", "ompl-kino:")):
+            raise InputError("--planners", f"unknown planner {p!r}; available: {', '.join(known)}, ompl:<Name>, "
+                             "ompl-kino:<Name>")
     out = check_dir_option(args.out, "--out", ("table4.csv", "table4.md", "compare.json"))
     assert out is not None
     check_file_option(args.html, "--html")

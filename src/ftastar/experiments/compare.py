@@ -23,7 +23,8 @@ from ..pipeline import prepare, run
 from ..planners.registry import is_stochastic
 
 PAPER_SCENARIOS = ["paper-6", "paper-8", "paper-10"]
-PAPER_PLANNERS = ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "rrt", "rrt-star", "aco", "eaco"]
+PAPER_PLANNERS = ["astar", "ft-astar", "ft-astar-risk", "improved-ft-astar", "hybrid-ft-astar", "rrt", "rrt-star",
+                  "aco", "eaco"]
 
 
 #: The paper's Table 4 (distance m, nodes, search time s) for the side-by-side report.

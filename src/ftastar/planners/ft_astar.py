@@ -71,6 +71,9 @@ AMPLITUDE = Param("amplitude", "float", 10.0, "potential A at an obstacle surfac
 W_POT = Param("w_pot", "float", 1.0, "weight of the node potential in G (eq. 20: 1)", lo=0.0)
 W_DIST = Param("w_dist", "float", 0.0, "weight of the step length in G, per metre (eq. 20: 0)", lo=0.0)
 LAM = Param("lam", "float", 4.0, "risk weight lambda: a metre at an obstacle surface costs 1 + lam metres", lo=0.0)
+#: the kinodynamic planners' risk weight (hybrid-ft-astar, ompl-kino:*; docs/decisions.md D20)
+KINO_LAM = Param("lam", "float", 1.0, "risk weight lambda of the cost (1 + lam E) ds: a metre at an obstacle surface "
+                 "costs 1 + lam metres (ft-astar-risk uses 4; 1 keeps paths short in clutter)", lo=0.0)
 RISK_HEURISTIC_WEIGHT = Param("heuristic_weight", "float", 1.0,
                               "weighted-A* epsilon (cost <= epsilon x the risk-weighted optimum)", lo=1.0)
 

@@ -34,7 +34,7 @@ from ..search.hybrid import BYTES_PER_STATE, HybridOutcome, Lattice, hybrid_sear
 from ..world import validity as V
 from .base import PlanningProblem, PlanResult
 from .common import flight_profiles, zero_length_result
-from .ft_astar import FIELD, field_params_from, field_stats, problem_field
+from .ft_astar import FIELD, KINO_LAM, field_params_from, field_stats, problem_field
 from .params import MAX_EXPANSIONS, Configurable, Param, ParamSet
 from .registry import register
 
@@ -86,9 +86,7 @@ class HybridFTAStarPlanner(Configurable):
               "tried (the last profile has the rest of the budget)", lo=1),
         Param("max_time_s", "float", 60.0, "wall-clock budget of the whole plan, seconds (status 'limit')", lo=0.0,
               lo_open=True),
-        Param("lam", "float", 1.0, "risk weight lambda of the cost (1 + lam E) ds: a metre at an obstacle "
-              "surface costs 1 + lam metres (ft-astar-risk uses 4; 1 keeps paths short in clutter)", lo=0.0),
-        FIELD, MAX_EXPANSIONS,
+        KINO_LAM, FIELD, MAX_EXPANSIONS,
     )
 
     def check(self) -> None:

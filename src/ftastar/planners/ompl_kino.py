@@ -67,7 +67,7 @@ from ..path.verify import check_flyable
 from ..world.validity import segments_free
 from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
-from .ft_astar import FIELD, LAM, field_params_from, problem_field
+from .ft_astar import FIELD, KINO_LAM, field_params_from, problem_field
 from .ompl_common import (
     HAVE_OMPL,
     FieldLookup,
@@ -140,7 +140,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
               lo=0.0, lo_open=True, optional=True),
         Param("free_headings", "int", 8, "yaws offered at an end whose heading is free (evenly spaced from the "
               "direct start -> goal direction; 1 = that direction only)", lo=1, hi=360),
-        LAM, FIELD, SEED,
+        KINO_LAM, FIELD, SEED,
     )
 
     def __init__(self, planner_name: str, **values: Any):
