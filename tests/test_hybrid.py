@@ -271,3 +271,17 @@ def test_bad_parameters_name_the_field(params, field):
     with pytest.raises(InputError) as e:
         run(setup, "hybrid-ft-astar", params)
     assert e.value.field == field
+
+
+@pytest.mark.slow
+def test_improved_ft_astar_is_rescued_by_the_kinodynamic_fallback_in_clutter():
+    # generated 80-obstacle world (seed 500): neither grid path of the improved FT-A* can be smoothed
+    from ftastar.experiments.generator import GeneratorParams, generate_scenario
+
+    setup = prepare(generate_scenario(GeneratorParams(obstacles=80), 500))
+    off, _ = run(setup, "improved-ft-astar", {"kinodynamic_fallback": False})
+    assert off.status == "failed" and "smoothing failed" in off.message
+    r, _ = run(setup, "improved-ft-astar")
+    assert r.found and r.stats["search_used"] == "hybrid", r.message
+    assert "smoothing failed" in r.stats["grid_smoothing_failure"]
+    _flyable(setup, r)
