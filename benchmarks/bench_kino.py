@@ -13,7 +13,8 @@ Run: ``PYTHONPATH=src .venv/bin/python benchmarks/bench_kino.py [--rows clutter,
 * ``paper``: paper-6/8/10, ``hybrid-ft-astar`` warm (a second plan in one process) <= 2 s, length
   within 2 % of the improved FT-A*'s, clearance at least as large.
 * ``robust``: the robustness study of docs/sweeps.md (10 to 160 obstacles) with the kinodynamic
-  planners: success vs clutter, one figure (``--plot``).
+  planners on the same worlds (generator seeds 0.., as examples/robustness.yaml): success vs clutter, one
+  figure (``--plot``).
 
 Every run is its own child process (OMPL's seed is honoured only in a fresh process), ``--jobs`` at
 a time.  A missed target prints ``FAIL`` with the measured number.
@@ -192,7 +193,7 @@ def main(argv: list[str] | None = None) -> int:
         result["clutter"], lines = clutter_rows(seeds, a.ompl_time, a.jobs)
         report += [f"## clutter ({a.seeds} worlds per count, OMPL {a.ompl_time:g} s)", *lines, ""]
     if "robust" in rows:
-        result["robust"], lines = robust_rows(list(range(500, 500 + a.robust_seeds)), a.robust_ompl_time, a.jobs,
+        result["robust"], lines = robust_rows(list(range(a.robust_seeds)), a.robust_ompl_time, a.jobs,
                                               a.plot)
         report += [f"## robustness ({a.robust_seeds} worlds per count)", *lines, ""]
     print("\n".join(report))

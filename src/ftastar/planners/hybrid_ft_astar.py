@@ -82,6 +82,8 @@ class HybridFTAStarPlanner(Configurable):
         Param("pitch_limit_deg", "float", None, "override the vehicle's climb limit, degrees (null = vehicle's)",
               lo=0.0, hi=90.0, lo_open=True, hi_open=True, optional=True),
         Param("slow_profiles", "bool", True, "try the vehicle's slower, tighter profiles when cruise has no path"),
+        Param("slow_profile_weight", "float", 1.5, "heuristic weight on the slower profiles (tried only when cruise "
+              "found nothing within its budget, so a greedier search that finds a flyable path at all)", lo=1.0),
         Param("profile_expansions", "int", 200_000, "expansions a profile may use before the next, slower one is "
               "tried (the last profile has the rest of the budget)", lo=1),
         Param("max_time_s", "float", 60.0, "wall-clock budget of the whole plan, seconds (status 'limit')", lo=0.0,
@@ -111,7 +113,8 @@ class HybridFTAStarPlanner(Configurable):
         if field is not None:
             stats |= field_stats(field)
         if holo is not None:
-            stats |= {"holonomic_cell_m": float(holo.cell[0]), "holonomic_build_s": holo.build_s}
+            stats |= {"holonomic_cell_m": float(holo.cell[0]), "holonomic_build_s": holo.build_s,
+                      "holonomic_cached": self._holo_cached}
         if holo is not None and not math.isfinite(holo.at(problem.start_m)):
             return PlanResult(self.name, "no_path", total_time_s=time.perf_counter() - t0, stats=stats,
                               message="no path: the goal cannot be reached from the start even without turning "
@@ -129,13 +132,17 @@ class HybridFTAStarPlanner(Configurable):
             out = hybrid_search(
                 world.occupancy, lattice, problem.start_m, self._start_headings(problem, lattice),
                 problem.goal_m, problem.goal_heading_rad, self._shot_fn(problem, field, rho, pitch),
-                field_source=field, lam=self.lam, holonomic=holo, heuristic_weight=self.heuristic_weight,
+                field_source=field, lam=self.lam, holonomic=holo,
+                heuristic_weight=self.heuristic_weight if n_try == 0 else max(self.heuristic_weight,
+                                                                              self.slow_profile_weight),
                 shot_every=self.shot_every, shot_near=self.shot_near, refine_expansions=self.refine_expansions,
                 shot_radius_m=4.0 * rho if self.shot_radius_m is None else self.shot_radius_m,
                 max_expansions=cap, deadline=deadline, max_state_bytes=budget)
             expanded += out.expanded
             search_s += out.search_time_s
             tries.append({"speed_m_s": speed, "turning_radius_m": rho, "pitch_limit_deg": math.degrees(pitch),
+                          "heuristic_weight": self.heuristic_weight if n_try == 0 else max(
+                              self.heuristic_weight, self.slow_profile_weight),
                           "status": out.status, "reason": out.reason, "expanded": out.expanded,
                           "states": out.states, "shots": out.shots, "state_bytes": out.state_bytes,
                           "field_fill_s": out.field_fill_s, "shot_s": out.shot_time_s,
@@ -198,7 +205,9 @@ class HybridFTAStarPlanner(Configurable):
                problem.motion, self.holonomic)
         cached = world.caches.goal_heuristic
         if cached is not None and cached[0] == key:
+            self._holo_cached = True
             return cached[1]
+        self._holo_cached = False
         weights = None
         if self.lam > 0:
             params, motion, lam = self.field_params, problem.motion, self.lam
