@@ -21,6 +21,9 @@ from ftastar.world.store import dense_field_from_blocks, dense_from_blocks
 from ftastar.world.world import build_world
 
 GRID_PLANNERS = ["astar", "ft-astar", "improved-ft-astar"]
+#: the grid answer is compared; the improved FT-A*'s kinodynamic fallback has a wall-clock budget
+#: (its own dense-vs-sparse check is on paper-6 below, where it never reaches the budget)
+GRID_PARAMS = {"improved-ft-astar": {"kinodynamic_fallback": False}}
 
 
 def _with_storage(sc, storage: str):
@@ -122,7 +125,7 @@ def _same_plan(a, b):
         assert np.array_equal(ra.waypoints, rb.waypoints)
 
 
-@pytest.mark.parametrize("planner", [*GRID_PLANNERS, "rrt-star", "aco"])
+@pytest.mark.parametrize("planner", [*GRID_PLANNERS, "rrt-star", "aco", "hybrid-ft-astar"])
 def test_every_planner_gives_the_dense_answer_on_paper_6(planner):
     d, s = _pair(load_scenario("paper-6"))
     params = {"max_time_s": 30.0, "max_iterations": 3000} if planner == "rrt-star" else None
@@ -136,14 +139,14 @@ def test_every_planner_gives_the_dense_answer_on_paper_6(planner):
 @pytest.mark.parametrize("planner", GRID_PLANNERS)
 def test_grid_planners_give_the_dense_answer_on_paper_8_10(name, planner):
     d, s = _pair(load_scenario(name))
-    _same_plan(run(d, planner), run(s, planner))
+    _same_plan(run(d, planner, GRID_PARAMS.get(planner)), run(s, planner, GRID_PARAMS.get(planner)))
 
 
 @pytest.mark.parametrize("seed", [0, *(pytest.param(k, marks=pytest.mark.slow) for k in range(1, 6))])
 def test_grid_planners_give_the_dense_answer_on_generated_worlds(seed):
     d, s = _pair(_generated(100 + seed, obstacles=20 + 5 * seed))
     for planner in [*GRID_PLANNERS, "ft-astar-risk"]:
-        _same_plan(run(d, planner), run(s, planner))
+        _same_plan(run(d, planner, GRID_PARAMS.get(planner)), run(s, planner, GRID_PARAMS.get(planner)))
 
 
 @pytest.mark.slow
@@ -156,7 +159,7 @@ def test_grid_planners_give_the_dense_answer_on_200_generated_worlds():
                         size_range=[2.0, 8.0], check="none")
         d, s = _pair(sc)
         for planner in [*GRID_PLANNERS, "ft-astar-risk"]:
-            _same_plan(run(d, planner), run(s, planner))
+            _same_plan(run(d, planner, GRID_PARAMS.get(planner)), run(s, planner, GRID_PARAMS.get(planner)))
             compared += 1
     assert compared == 800
 
