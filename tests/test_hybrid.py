@@ -285,3 +285,10 @@ def test_improved_ft_astar_is_rescued_by_the_kinodynamic_fallback_in_clutter():
     assert r.found and r.stats["search_used"] == "hybrid", r.message
     assert "smoothing failed" in r.stats["grid_smoothing_failure"]
     _flyable(setup, r)
+
+
+def test_metrics_measure_the_curve_not_polyline_corners():
+    setup = _scenario([{"type": "sphere", "center": [60, 60, 20], "radius": 15}])
+    r, m = run(setup, "hybrid-ft-astar")
+    assert r.found
+    assert m["max_curvature"] is not None and m["max_curvature"] <= 1.02 / r.stats["turning_radius_m"]

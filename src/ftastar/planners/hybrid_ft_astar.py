@@ -172,7 +172,8 @@ class HybridFTAStarPlanner(Configurable):
         S = out.samples  # primitives and shot are sampled <= OUTPUT_STEP_M apart
         S[0, :3] = problem.start_m
         S[-1, :3] = problem.goal_m
-        stats.update(cost=out.cost, lattice_nodes=int(len(out.nodes)))
+        # a smooth curve (metrics measure its curvature instead of calling the polyline's corners unbounded)
+        stats.update(cost=out.cost, lattice_nodes=int(len(out.nodes)), smoothed=True)
         wp = np.vstack([out.nodes, problem.goal_m[None, :]])
         return PlanResult(self.name, "found", wp, samples=S[:, :3], expanded_nodes=expanded, search_time_s=search_s,
                           total_time_s=total, stats=stats, headings_rad=wrap_angle(S[:, 3]), pitch_rad=S[:, 4])

@@ -315,7 +315,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
                                   "not returned")
         fly = check_flyable(w, P, rho, pmax)
         stats.update(flyable=fly.ok, flyability=fly.message, max_curvature_1_m=fly.max_curvature_1_m,
-                     max_pitch_deg_measured=math.degrees(fly.max_pitch_rad))
+                     max_pitch_deg_measured=math.degrees(fly.max_pitch_rad), smoothed=True)
         return done("found", waypoints=raw[:, :3].copy(), samples=P, headings_rad=S[:, 3].copy(), pitch_rad=S[:, 4].copy())
 
 
