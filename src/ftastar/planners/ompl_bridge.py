@@ -48,7 +48,6 @@ from .base import PlanningProblem, PlanResult
 from .common import SEED, BudgetedPlanner
 from .ompl_common import (
     HAVE_OMPL,
-    apply_settings,
     available_planners,
     box_bounds,
     ob,
@@ -56,9 +55,9 @@ from .ompl_common import (
     ou,
     planner_settings,
     seed_once,
+    solve_timed,
     split_settings,
     state_checker,
-    status_string,
 )
 from .params import Param, ParamSet
 
@@ -174,25 +173,15 @@ class OMPLPlanner(BudgetedPlanner):
         obj = ob.PathLengthOptimizationObjective(si)
         pdef.setOptimizationObjective(obj)
         planner = self._cls(si)
-        if self.range_m is not None:
-            planner.setRange(float(self.range_m))
-        apply_settings(planner, self.planner_name, self._setters)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        t_search = time.perf_counter()
-        status = planner.solve(float(self.max_time_s))
-        search_time = time.perf_counter() - t_search
-        st = status_string(status)
-        pd = ob.PlannerData(si)
-        planner.getPlannerData(pd)
-        n_vertices = int(pd.numVertices())
+        st, search_time, n_vertices = solve_timed(planner, self.planner_name, self._setters, pdef, si,
+                                                  self.max_time_s, self.range_m)
         stats = {"ompl_status": st, "motion_checks": int(mv.calls), "seed": seed, "seed_applied": seed_applied,
                  "range_m": float(planner.getRange()) if hasattr(planner, "getRange") else None}
         if hasattr(planner, "numIterations"):
             stats["iterations"] = int(planner.numIterations())
         if not pdef.hasExactSolution():
             kind = "limit" if st in ("Timeout", "Approximate solution") else "failed"
-            del pd, planner, pdef, mv, si, space
+            del planner, pdef, mv, si, space
             return PlanResult(self.name, kind, expanded_nodes=n_vertices, search_time_s=search_time,
                               total_time_s=time.perf_counter() - t0, stats=stats,
                               message=f"OMPL {self.planner_name}: no exact solution within {self.max_time_s:g} s ({st})")
@@ -204,6 +193,6 @@ class OMPLPlanner(BudgetedPlanner):
         wp = np.array([[path.getState(i)[a] for a in range(3)] for i in range(path.getStateCount())], dtype=np.float64)
         wp[0] = problem.start_m
         wp[-1] = problem.goal_m
-        del pd, planner, pdef, mv, si, space
+        del planner, pdef, mv, si, space
         return PlanResult(self.name, "found", wp, expanded_nodes=n_vertices, search_time_s=search_time,
                           total_time_s=time.perf_counter() - t0, stats=stats)

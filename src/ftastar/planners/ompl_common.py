@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 import re
+import time
 from collections.abc import Callable
 from typing import Any
 
@@ -194,6 +195,25 @@ def apply_settings(planner: Any, planner_name: str, setters: dict[str, Any]) -> 
             getattr(planner, meth)(v)
         except TypeError as err:
             raise InputError(f"planner.{snake(meth[3:])}", f"bad value {v!r} for {planner_name}.{meth} ({err})") from None
+
+
+def solve_timed(planner: Any, planner_name: str, setters: dict[str, Any], pdef: Any, si: Any,
+                max_time_s: float, range_m: float | None = None) -> tuple[str, float, int]:
+    """Configure (range, own settings, problem), set up and solve an OMPL planner on a time budget.
+
+    Returns the status text, the solve time (s) and the number of vertices of its planner data.
+    """
+    if range_m is not None:
+        planner.setRange(float(range_m))
+    apply_settings(planner, planner_name, setters)
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+    t0 = time.perf_counter()
+    status = planner.solve(float(max_time_s))
+    search_time = time.perf_counter() - t0
+    pd = ob.PlannerData(si)
+    planner.getPlannerData(pd)
+    return status_string(status), search_time, int(pd.numVertices())
 
 
 def box_bounds(grid: Any) -> Any:

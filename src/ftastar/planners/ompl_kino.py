@@ -71,7 +71,6 @@ from .ft_astar import FIELD, KINO_LAM, field_params_from, problem_field
 from .ompl_common import (
     HAVE_OMPL,
     FieldLookup,
-    apply_settings,
     available_planners,
     box_bounds,
     finite_or_none,
@@ -80,9 +79,9 @@ from .ompl_common import (
     ou,
     planner_settings,
     seed_once,
+    solve_timed,
     split_settings,
     state_checker,
-    status_string,
 )
 from .ompl_vana_owen import ExactVanaOwenValidator, curve_samples
 from .params import Param, ParamSet
@@ -255,18 +254,9 @@ class OMPLKinoPlanner(BudgetedPlanner):
 
         planner = self._cls(si)
         range_m = self.range_m if self.range_m is not None else 4.0 * rho
-        if hasattr(planner, "setRange"):
-            planner.setRange(float(range_m))
-        apply_settings(planner, self.planner_name, self._setters)
-        planner.setProblemDefinition(pdef)
-        planner.setup()
-        t_search = time.perf_counter()
-        status = planner.solve(float(self.max_time_s))
-        search_time = time.perf_counter() - t_search
-        st_text = status_string(status)
-        pd = ob.PlannerData(si)
-        planner.getPlannerData(pd)
-        n_vertices = int(pd.numVertices())
+        st_text, search_time, n_vertices = solve_timed(
+            planner, self.planner_name, self._setters, pdef, si, self.max_time_s,
+            range_m if hasattr(planner, "setRange") else None)
         stats: dict[str, Any] = {
             "ompl_status": st_text, "vertices": n_vertices, "state_checks": int(checks[0]),
             "motion_checks": int(mv.calls), "motion_check_fallbacks": int(mv.fallbacks),
