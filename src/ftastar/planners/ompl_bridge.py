@@ -50,6 +50,7 @@ from .ompl_common import (
     HAVE_OMPL,
     available_planners,
     box_bounds,
+    check_range,
     ob,
     og,
     ou,
@@ -131,9 +132,7 @@ class OMPLPlanner(BudgetedPlanner):
         super().__init__(**own)
 
     def check(self) -> None:
-        if self.range_m is not None and not hasattr(self._cls, "setRange"):
-            raise InputError("planner.range_m", f"OMPL planner {self.planner_name} has no steering range (setRange); "
-                             "leave range_m null")
+        check_range(self._cls, self.planner_name, self.range_m)
 
     @staticmethod
     def planner_settings(planner_name: str) -> list[str]:

@@ -197,6 +197,13 @@ def apply_settings(planner: Any, planner_name: str, setters: dict[str, Any]) -> 
             raise InputError(f"planner.{snake(meth[3:])}", f"bad value {v!r} for {planner_name}.{meth} ({err})") from None
 
 
+def check_range(cls: Any, planner_name: str, range_m: float | None) -> None:
+    """Refuse a steering range for an OMPL planner that has none (InputError naming ``planner.range_m``)."""
+    if range_m is not None and not hasattr(cls, "setRange"):
+        raise InputError("planner.range_m", f"OMPL planner {planner_name} has no steering range (setRange); "
+                         "leave range_m null")
+
+
 def solve_timed(planner: Any, planner_name: str, setters: dict[str, Any], pdef: Any, si: Any,
                 max_time_s: float, range_m: float | None = None) -> tuple[str, float, int]:
     """Configure (range, own settings, problem), set up and solve an OMPL planner on a time budget.

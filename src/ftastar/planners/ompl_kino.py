@@ -73,6 +73,7 @@ from .ompl_common import (
     FieldLookup,
     available_planners,
     box_bounds,
+    check_range,
     finite_or_none,
     ob,
     og,
@@ -158,9 +159,7 @@ class OMPLKinoPlanner(BudgetedPlanner):
 
     def check(self) -> None:
         self.field_params = field_params_from(self.field)
-        if self.range_m is not None and not hasattr(self._cls, "setRange"):
-            raise InputError("planner.range_m", f"OMPL planner {self.planner_name} has no steering range "
-                             "(setRange); leave range_m null")
+        check_range(self._cls, self.planner_name, self.range_m)
 
     @staticmethod
     def planner_settings(planner_name: str) -> list[str]:
