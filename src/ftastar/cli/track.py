@@ -26,6 +26,7 @@ from .common import (
     staging_dir,
 )
 from .plan import print_summary
+from .track_replan import add_replan_options, run_loop, wants_loop
 
 NAME = "track"
 
@@ -48,6 +49,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     add_help_params(s)
     add_max_memory(s)
     add_quiet(s)
+    add_replan_options(s)
     s.set_defaults(func=run)
     return s
 
@@ -64,6 +66,8 @@ def run(args: argparse.Namespace) -> int:
     if args.help_params:
         return print_help_params(args)
     params = parse_params(args.param)
+    if wants_loop(args):
+        return run_loop(args, params)
     check_dir_option(args.out, "--out", ("track.json", "trajectory.csv", "tracking_3d.png", "heading.png",
                                          "cross_track.png"))
     check_file_option(args.html, "--html")

@@ -129,6 +129,24 @@ def _normalise(setup_or_sections, runs, flown) -> list[tuple]:
     return [(setup_or_sections, runs, flown)]
 
 
+def page_html(title: str, subtitle: str, body: str) -> str:
+    """A self-contained page (plotly.js inline, the report's style) around ``body`` (HTML, escaped by the caller)."""
+    return (
+        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
+        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
+        f"<title>{esc(title)}</title>\n<style>{_CSS}</style>\n"
+        '<script type="text/javascript">window.PlotlyConfig = {MathJaxConfig: "local"};</script>\n'
+        f'<script type="text/javascript">{_plotly_js()}</script>\n'
+        f"</head>\n<body>\n<header><h1>{esc(title)}</h1><p>{esc(subtitle)}</p></header>\n<main>\n"
+        + body + "\n</main>\n</body>\n</html>\n"
+    )
+
+
+def figure_div(fig, div_id: str) -> str:
+    """One plotly figure as an HTML ``<div>`` + ``<script>`` (no plotly.js; for :func:`page_html`)."""
+    return _figure_div(fig, div_id)
+
+
 def report_html(setup_or_sections, runs: dict | None = None, flown: dict | None = None, *, title: str | None = None,
                 field: bool = True) -> str:
     """The report as one HTML string (see :func:`write_report`)."""
@@ -147,15 +165,7 @@ def report_html(setup_or_sections, runs: dict | None = None, flown: dict | None 
     if len(sections) > 1:
         nav = "<nav><ul>" + "".join(f'<li><a href="#scenario-{k}">{esc(n)}</a></li>' for k, n in enumerate(names)) \
               + "</ul></nav>"
-    return (
-        '<!DOCTYPE html>\n<html lang="en">\n<head>\n<meta charset="utf-8">\n'
-        '<meta name="viewport" content="width=device-width, initial-scale=1">\n'
-        f"<title>{esc(title)}</title>\n<style>{_CSS}</style>\n"
-        '<script type="text/javascript">window.PlotlyConfig = {MathJaxConfig: "local"};</script>\n'
-        f'<script type="text/javascript">{_plotly_js()}</script>\n'
-        f"</head>\n<body>\n<header><h1>{esc(title)}</h1><p>{esc(subtitle)}</p></header>\n<main>\n{nav}\n"
-        + "\n".join(body) + "\n</main>\n</body>\n</html>\n"
-    )
+    return page_html(title, subtitle, f"{nav}\n" + "\n".join(body))
 
 
 def write_report(path, setup_or_sections, runs: dict | None = None, flown: dict | None = None, *,

@@ -277,3 +277,18 @@ def scene_figure(setup, runs: dict, flown: dict | None = None, field: bool = Tru
     fig.update_layout(**_scene_layout(setup, height))
     return fig
 
+
+
+def mesh_trace(V, T, name, colour, legendgroup, showlegend, hover, opacity=1.0, **kw):
+    """A plotly ``Mesh3d`` of vertices ``V`` and triangles ``T`` in the report's lighting (for other pages)."""
+    return _mesh_trace(V, T, name, colour, legendgroup, showlegend, hover, opacity, **kw)
+
+
+def terrain_trace(world):
+    """The seabed surface of a terrain world, coloured by depth (for other pages)."""
+    return _terrain_trace(world)
+
+
+def scene_layout(setup, height: int) -> dict:
+    """The 3D scene's layout (axes over the world, camera, legend) of :func:`scene_figure`."""
+    return _scene_layout(setup, height)

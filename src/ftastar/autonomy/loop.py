@@ -1,0 +1,371 @@
+"""The closed loop on a wrong map: fly, ping the truth, fuse into the map, rebuild changed blocks, replan.
+
+The vehicle flies its plan on the 4-DOF model (:func:`~ftastar.vehicle.simulate.simulate_tracking`)
+in the scenario's *truth* world. One simulation call flies the current path to its end; the loop
+then walks that flight ping by ping (the sonar's period) and, at each ping, casts the beams through
+the truth, fuses them into the log-odds map and, when voxels changed, rebuilds the prior world's
+affected blocks. When the rest of the path is no longer free in the updated map, the flight is cut
+at that ping and the replanner plans from the vehicle's pose (position and heading, the path's first
+pose tangent to it); the next simulation call starts from the vehicle's full state there. The loop
+is causal: nothing after a ping influences the flight before it.
+
+Collisions are judged against the truth: the hull's bounding sphere (``limits.radius_m``) touching
+a real surface (truth clearance of the vehicle's centre below that radius) is a collision.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from ..formatting import json_float
+
+#: Reasons a flight with replanning ends without reaching the goal (besides the tracker's own).
+REASON_NO_PATH = "no path in the updated map"
+REASON_REPLAN_LIMIT = "replan limit"
+REASON_COLLISION = "collision"
+
+
+@dataclass(frozen=True)
+class ReplanSettings:
+    """How the loop flies.
+
+    Attributes
+    ----------
+    replan : bool
+        Sense and replan (False: fly the prior plan blind, the study's contrast).
+    planner : str or None
+        Planner of the first plan and of every replan (None: the scenario's).
+    params : dict or None
+        Its parameters.
+    incremental : bool
+        D* Lite repairs (True) or a fresh search per replan (False).
+    budget_s : float
+        Wall-clock budget of one replan, s.
+    goal_tolerance_m : float
+        Arrival tolerance, m.
+    sensor : object
+        A :class:`~ftastar.sensing.SonarSpec` (None: the ``fls-default`` preset).
+    seed : int
+        Seed of the sonar's noise and dropouts.
+    max_replans : int
+        Stop (reason ``"replan limit"``) after this many replans.
+    time_limit_s : float or None
+        Flight time cap, s (default 4 x the prior path's time at the planned speed + 120 s).
+    dt : float
+        Simulation step, s (a ping falls on the nearest step).
+    """
+
+    replan: bool = True
+    planner: str | None = None
+    params: dict | None = None
+    incremental: bool = True
+    budget_s: float = 1.0
+    goal_tolerance_m: float = 2.0
+    sensor: Any = None
+    seed: int = 0
+    max_replans: int = 200
+    time_limit_s: float | None = None
+    dt: float = 0.05
+
+
+@dataclass
+class ReplanEvent:
+    """One replan: when, where, why, how long it took and what it returned."""
+
+    t_s: float
+    position_m: np.ndarray
+    heading_rad: float
+    reason: str
+    status: str
+    found: bool
+    replan_time_s: float
+    update_time_s: float
+    path_length_m: float
+    message: str
+    stats: dict
+    samples: np.ndarray
+
+    def to_dict(self, with_samples: bool = False) -> dict:
+        """JSON-able summary (``samples`` thinned to <= 400 points when asked)."""
+        out = {
+            "t_s": json_float(self.t_s),
+            "position_m": [json_float(v) for v in self.position_m],
+            "heading_deg": json_float(math.degrees(self.heading_rad)),
+            "reason": self.reason,
+            "status": self.status,
+            "found": bool(self.found),
+            "replan_time_s": json_float(self.replan_time_s),
+            "update_time_s": json_float(self.update_time_s),
+            "path_length_m": json_float(self.path_length_m),
+            "message": self.message,
+            "incremental": self.stats.get("incremental"),
+            "expansions": self.stats.get("expansions"),
+        }
+        if with_samples:
+            out["samples"] = np.round(_thin(self.samples, 400), 3).tolist()
+        return out
+
+
+@dataclass
+class ReplanFlight:
+    """A whole flight with sensing and replanning, judged against the truth."""
+
+    reached_goal: bool
+    reason: str
+    collided: bool
+    collision_time_s: float
+    collision_point: np.ndarray | None
+    min_clearance_flown_m: float
+    body_radius_m: float
+    t: np.ndarray
+    eta: np.ndarray
+    nu: np.ndarray
+    time_to_goal_s: float
+    distance_flown_m: float
+    energy_j: float
+    prior_plan: Any
+    events: list[ReplanEvent] = field(default_factory=list)
+    pings: int = 0
+    sensed_points_m: np.ndarray = field(default_factory=lambda: np.zeros((0, 3)))
+    map_errors: dict | None = None
+    sensor: dict | None = None
+    replan_enabled: bool = True
+    wall_time_s: float = 0.0
+    update_time_s: float = 0.0
+
+    @property
+    def replans(self) -> int:
+        """Number of replans."""
+        return len(self.events)
+
+    def replan_times_s(self) -> np.ndarray:
+        """Wall-clock time of each replan, s."""
+        return np.array([e.replan_time_s for e in self.events], dtype=np.float64)
+
+    def to_dict(self, with_history_samples: bool = False) -> dict:
+        """The JSON object of ``ftastar track --replan --json``."""
+        rt = self.replan_times_s()
+
+        def pct(q: float) -> float | None:
+            return json_float(float(np.percentile(rt, q))) if len(rt) else None
+
+        return {
+            "reached_goal": bool(self.reached_goal),
+            "reason": self.reason,
+            "collided": bool(self.collided),
+            "collision_time_s": json_float(self.collision_time_s),
+            "collision_point": None if self.collision_point is None else [json_float(v) for v in self.collision_point],
+            "min_clearance_flown_m": json_float(self.min_clearance_flown_m),
+            "body_radius_m": json_float(self.body_radius_m),
+            "replan": bool(self.replan_enabled),
+            "replans": self.replans,
+            "replan_time_s": {"p50": pct(50), "p95": pct(95), "max": json_float(float(rt.max())) if len(rt) else None},
+            "distance_flown_m": json_float(self.distance_flown_m),
+            "time_to_goal_s": json_float(self.time_to_goal_s),
+            "sim_time_s": json_float(float(self.t[-1]) if len(self.t) else 0.0),
+            "energy_j": json_float(self.energy_j),
+            "pings": self.pings,
+            "sensed_voxels": int(len(self.sensed_points_m)),
+            "map_update_time_s": json_float(self.update_time_s),
+            "map_errors": self.map_errors,
+            "sensor": self.sensor,
+            "wall_time_s": json_float(self.wall_time_s),
+            "history": [e.to_dict(with_history_samples) for e in self.events],
+        }
+
+
+def _thin(P: np.ndarray, n: int) -> np.ndarray:
+    P = np.asarray(P, dtype=np.float64).reshape(-1, 3)
+    if len(P) <= n:
+        return P
+    step = int(math.ceil(len(P) / n))
+    return np.vstack([P[::step], P[-1:]])
+
+
+def _merge(a: Any, b: Any) -> Any:
+    """The union box of two map changes (None = no change), as one change for the replanner."""
+    if a is None:
+        return b
+    if b is None:
+        return a
+    out = {}
+    for f in a._fields:
+        va, vb = getattr(a, f), getattr(b, f)
+        if f.endswith("_lo_vox"):
+            out[f] = np.minimum(va, vb)
+        elif f.endswith("_hi_vox"):
+            out[f] = np.maximum(va, vb)
+        elif isinstance(va, (int, float, np.integer, np.floating)) and not isinstance(va, bool):
+            out[f] = va + vb
+        else:
+            out[f] = vb
+    return type(a)(**out)
+
+
+def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float, here: np.ndarray) -> np.ndarray:
+    """The rest of ``path`` from the vehicle: its position, then every path point beyond arc length ``s``."""
+    j = int(np.searchsorted(s_cum, s, side="right"))
+    return np.vstack([here[None, :], path[j:]])
+
+
+def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None = None,
+                        progress: Callable[[float, str], None] | None = None) -> ReplanFlight:
+    """Plan on the prior map, then fly in the truth with sensing and (optionally) replanning.
+
+    Parameters
+    ----------
+    setup : pipeline.Setup
+        The prepared scenario; ``setup.world`` is the vehicle's map (prior) and is updated in place.
+    truth : World
+        The real world on the same grid (``ftastar.world.truth.build_truth_world``), inflation 0.
+    settings : ReplanSettings, optional
+    progress : callable, optional
+        ``progress(sim_time_s, note)`` after every flown piece.
+
+    Returns
+    -------
+    ReplanFlight
+    """
+    from ..pipeline import run as run_planner
+    from ..sensing import LogOddsMap, SensedVoxels, Sonar, sensor_spec
+    from ..vehicle.guidance import ControllerGains
+    from ..vehicle.loop import prepare_path
+    from ..vehicle.report import controller_settings_of
+    from ..vehicle.simulate import simulate_tracking
+    from ..world.update import apply_map_change
+
+    st = settings or ReplanSettings()
+    wall0 = time.perf_counter()
+    world = setup.world
+    grid = world.grid
+    spec = sensor_spec("fls-default" if st.sensor is None else st.sensor)
+    first, _metrics = run_planner(setup, st.planner, st.params)
+    radius = float(setup.limits.radius_m)
+    flight_base = dict(body_radius_m=radius, prior_plan=first, sensor=spec.model_dump(), replan_enabled=st.replan)
+    if not first.found:
+        return ReplanFlight(False, "no path", False, math.nan, None, math.nan, t=np.zeros(0), eta=np.zeros((0, 4)),
+                            nu=np.zeros((0, 4)), time_to_goal_s=math.nan, distance_flown_m=0.0, energy_j=0.0,
+                            wall_time_s=time.perf_counter() - wall0, **flight_base)
+    speed = first.stats.get("planned_speed_m_s") or setup.limits.cruise_speed_m_s
+    gains = ControllerGains.from_settings(setup.vehicle, controller_settings_of(setup.scenario.vehicle),
+                                          speed_m_s=first.stats.get("planned_speed_m_s"))
+    length0 = float(np.sum(np.linalg.norm(np.diff(first.samples, axis=0), axis=1)))
+    deadline = st.time_limit_s if st.time_limit_s is not None else 4.0 * length0 / float(speed) + 120.0
+
+    sonar = Sonar(spec, seed=st.seed)
+    lmap = LogOddsMap(grid)
+    cloud_at = len(world.obstacles)
+    replanner = None
+    if st.replan:
+        from ..planners.replan import Replanner
+
+        world.obstacles.append(SensedVoxels.from_voxels(grid, np.zeros((0, 3), dtype=np.int64)))
+
+        replanner = Replanner(setup, planner=first.planner, params=st.params, incremental=st.incremental,
+                              budget_s=st.budget_s)
+
+    path = np.asarray(first.samples, dtype=np.float64)
+    state = None
+    t_abs = 0.0
+    next_ping = 0.0
+    pings = 0
+    update_s = 0.0
+    pending = None
+    events: list[ReplanEvent] = []
+    pieces_t: list[np.ndarray] = []
+    pieces_x: list[np.ndarray] = []
+    energy = 0.0
+    reached, reason, t_goal = False, "timeout", math.nan
+    while True:
+        limit = max(deadline - t_abs, st.dt)
+        tr = simulate_tracking(setup.vehicle, path, gains=gains, goal_tolerance_m=st.goal_tolerance_m,
+                               initial_state=state, time_limit_s=limit, current=setup.current, t0_s=t_abs,
+                               dt=st.dt)
+        _, s_cum, _, _ = prepare_path(path)
+        T = tr.t
+        cut = None
+        stop_reason = None
+        if st.replan:
+            while next_ping <= t_abs + T[-1] + 1e-9:
+                i = min(max(int(round((next_ping - t_abs) / st.dt)), 0), len(T) - 1)
+                pose = tr.eta[i]
+                next_ping += sonar.period_s
+                pings += 1
+                delta = lmap.integrate(sonar.ping(truth.occupancy, pose[:3], float(pose[3]), 0.0))
+                if len(delta.occupied) == 0 and len(delta.freed) == 0:
+                    continue
+                t_up = time.perf_counter()
+                world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels())
+                pending = _merge(pending, apply_map_change(world, delta.lo_m, delta.hi_m))
+                update_s += time.perf_counter() - t_up
+                if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]), pose[:3])):
+                    continue
+                if len(events) >= st.max_replans:
+                    cut, stop_reason = i, REASON_REPLAN_LIMIT
+                    break
+                assert replanner is not None
+                t_rp = time.perf_counter()
+                res = replanner.replan(pose[:3].copy(), float(pose[3]), pending)
+                dt_rp = time.perf_counter() - t_rp
+                events.append(ReplanEvent(
+                    t_s=t_abs + float(T[i]), position_m=pose[:3].copy(), heading_rad=float(pose[3]),
+                    reason="path blocked in the updated map", status=res.status, found=bool(res.found),
+                    replan_time_s=float(res.stats.get("replan_time_s", dt_rp)),
+                    update_time_s=float(getattr(pending, "time_s", 0.0) or 0.0),
+                    path_length_m=float(np.sum(np.linalg.norm(np.diff(res.samples, axis=0), axis=1)))
+                    if res.found else math.nan,
+                    message=res.message, stats=dict(res.stats),
+                    samples=np.asarray(res.samples if res.found else np.zeros((0, 3)))))
+                pending = None
+                cut = i
+                if not res.found:
+                    stop_reason = f"{REASON_NO_PATH}: {res.message}" if res.message else REASON_NO_PATH
+                    break
+                path = np.asarray(res.samples, dtype=np.float64)
+                state = np.concatenate([tr.eta[i], tr.nu[i]])
+                break
+        end = len(T) if cut is None else cut + 1
+        pieces_t.append(t_abs + T[:end])
+        pieces_x.append(np.hstack([tr.eta[:end], tr.nu[:end]]))
+        if cut is None:
+            energy += float(tr.energy_j)
+            reached, reason = bool(tr.reached_goal), str(tr.reason)
+            t_goal = t_abs + float(tr.time_to_goal_s) if reached else math.nan
+            break
+        energy += float(tr.energy_j) * (float(T[cut]) / max(float(T[-1]), 1e-12))  # the flown share
+        t_abs += float(T[cut])
+        if progress is not None:
+            progress(t_abs, f"replan {len(events)}")
+        if stop_reason is not None:
+            reason = stop_reason
+            break
+        if t_abs >= deadline:
+            reason = "timeout"
+            break
+
+    t = np.concatenate(pieces_t)
+    X = np.vstack(pieces_x)
+    # consecutive pieces share the cut sample: keep the first copy
+    keep = np.concatenate([[True], np.diff(t) > 1e-12])
+    t, X = t[keep], X[keep]
+    pos = np.ascontiguousarray(X[:, :3])
+    clear = truth.clearance(pos)
+    hit = np.flatnonzero(clear < radius)
+    collided = len(hit) > 0
+    flown = float(np.sum(np.linalg.norm(np.diff(pos, axis=0), axis=1))) if len(pos) > 1 else 0.0
+    if collided:
+        reached, reason, t_goal = False, REASON_COLLISION, math.nan
+    return ReplanFlight(
+        reached_goal=reached, reason=reason, collided=collided,
+        collision_time_s=float(t[hit[0]]) if collided else math.nan,
+        collision_point=pos[hit[0]].copy() if collided else None,
+        min_clearance_flown_m=float(np.min(clear)) if len(clear) else math.nan,
+        t=t, eta=X[:, :4], nu=X[:, 4:], time_to_goal_s=t_goal, distance_flown_m=flown, energy_j=energy,
+        events=events, pings=pings, sensed_points_m=lmap.occupied_points_m(),
+        wall_time_s=time.perf_counter() - wall0, update_time_s=update_s, **flight_base)
