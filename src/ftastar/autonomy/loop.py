@@ -269,6 +269,10 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
 
         replanner = Replanner(setup, planner=first.planner, params=st.params, incremental=st.incremental,
                               budget_s=st.budget_s)
+        # the replanner's first search (D* Lite's initial plan from the start) and its compiled
+        # kernels belong to the pre-dive set-up, not to a replan
+        d0 = first.samples[min(1, len(first.samples) - 1)] - first.samples[0]
+        replanner.replan(np.asarray(first.samples[0], dtype=np.float64), float(math.atan2(d0[1], d0[0])))
 
     path = np.asarray(first.samples, dtype=np.float64)
     state = None
