@@ -253,8 +253,12 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                             nu=np.zeros((0, 4)), time_to_goal_s=math.nan, distance_flown_m=0.0, energy_j=0.0,
                             wall_time_s=time.perf_counter() - wall0, **flight_base)
     speed = first.stats.get("planned_speed_m_s") or setup.limits.cruise_speed_m_s
-    gains = ControllerGains.from_settings(setup.vehicle, controller_settings_of(setup.scenario.vehicle),
-                                          speed_m_s=first.stats.get("planned_speed_m_s"))
+    controller = controller_settings_of(setup.scenario.vehicle)
+
+    def gains_for(result: Any) -> Any:  # flown at the speed the path was planned for (a slower profile turns tighter)
+        return ControllerGains.from_settings(setup.vehicle, controller, speed_m_s=result.stats.get("planned_speed_m_s"))
+
+    gains = gains_for(first)
     length0 = float(np.sum(np.linalg.norm(np.diff(first.samples, axis=0), axis=1)))
     deadline = st.time_limit_s if st.time_limit_s is not None else 4.0 * length0 / float(speed) + 120.0
 
@@ -332,6 +336,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                     stop_reason = f"{REASON_NO_PATH}: {res.message}" if res.message else REASON_NO_PATH
                     break
                 path = np.asarray(res.samples, dtype=np.float64)
+                gains = gains_for(res)
                 state = np.concatenate([tr.eta[i], tr.nu[i]])
                 break
         end = len(T) if cut is None else cut + 1
