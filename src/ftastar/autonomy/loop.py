@@ -208,8 +208,14 @@ def _merge(a: Any, b: Any) -> Any:
     return type(a)(**out)
 
 
-def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float, here: np.ndarray) -> np.ndarray:
-    """The rest of ``path`` from the vehicle: its position, then every path point beyond arc length ``s``."""
+def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float) -> np.ndarray:
+    """The rest of ``path`` beyond arc length ``s`` (the guidance's projection of the vehicle), from that point.
+
+    The path ahead is what the map update can invalidate; the vehicle's own offset from it is the
+    tracker's (a vehicle a little off the path inside an inflation margin is not a reason to replan).
+    """
+    s = min(max(s, 0.0), float(s_cum[-1]))
+    here = np.array([np.interp(s, s_cum, path[:, a]) for a in range(3)])
     j = int(np.searchsorted(s_cum, s, side="right"))
     return np.vstack([here[None, :], path[j:]])
 
@@ -312,7 +318,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels())
                 pending = _merge(pending, apply_map_change(world, delta.lo_m, delta.hi_m))
                 update_s += time.perf_counter() - t_up
-                if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]), pose[:3])):
+                if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))):
                     continue
                 if len(events) >= st.max_replans:
                     cut, stop_reason = i, REASON_REPLAN_LIMIT
