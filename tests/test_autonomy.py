@@ -1,0 +1,139 @@
+"""The closed loop on a wrong map (issue #16): blind flights hit what the chart missed, replanning does not."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from contract import assert_contract, run_cli
+
+from ftastar.autonomy import ReplanSettings, fly_with_replanning
+from ftastar.pipeline import prepare
+from ftastar.world.scenario import scenario_from_dict
+from ftastar.world.truth import build_truth_world
+
+#: the prior chart is empty; the real sea has a wall across the straight route (passable round its ends)
+WALL = {"type": "box", "min": [32.0, 10.0, 0.0], "max": [38.0, 40.0, 20.0]}
+
+
+def _scenario(truth_obstacles, name="wall", planner="improved-ft-astar"):
+    d = {"name": name, "world": {"size": [70, 50, 30], "resolution": 1.0, "obstacles": []},
+         "start": [6, 25, 10], "goal": [64, 25, 10], "planner": {"name": planner}}
+    if truth_obstacles is not None:
+        d["truth"] = {"obstacles": truth_obstacles}
+    return scenario_from_dict(d)
+
+
+def _fly(sc, **kw):
+    setup = prepare(sc)
+    truth = build_truth_world(sc)
+    if truth is None:
+        from ftastar.world.world import build_world
+
+        truth = build_world(sc.world, 0.0, 0.0, False, storage="sparse")
+    return setup, truth, fly_with_replanning(setup, truth, ReplanSettings(**kw))
+
+
+@pytest.fixture(scope="module")
+def wall_flights():
+    sc = _scenario([WALL])
+    return {mode: _fly(sc, replan=mode == "replan", seed=3) for mode in ("blind", "replan")}
+
+
+def test_blind_flight_hits_the_missing_wall(wall_flights):
+    _, truth, f = wall_flights["blind"]
+    assert f.collided and not f.reached_goal and f.reason == "collision"
+    # the first contact is judged against the real surface: the hull sphere reaches the wall face
+    assert truth.clearance(f.collision_point[None, :])[0] < f.body_radius_m
+    assert 32.0 - 2.0 < f.collision_point[0] < 38.0
+    assert f.replans == 0 and f.pings == 0
+
+
+def test_replanning_senses_the_wall_and_goes_round(wall_flights):
+    setup, truth, f = wall_flights["replan"]
+    assert f.reached_goal, f.reason
+    assert not f.collided
+    # the whole flown track keeps the hull off the real wall (independent oracle: the box's own distance)
+    P = f.eta[:, :3]
+    lo, hi = np.array(WALL["min"]), np.array(WALL["max"])
+    gap = np.maximum(np.maximum(lo - P, P - hi), 0.0)
+    d_box = np.sqrt((gap ** 2).sum(axis=1))
+    assert d_box.min() >= f.body_radius_m
+    assert f.min_clearance_flown_m == pytest.approx(d_box.min(), abs=1e-6)
+    assert f.replans >= 1
+    assert len(f.sensed_points_m) > 0
+    # sensed voxels lie on the real wall (the sonar sees the truth, not the prior)
+    S = f.sensed_points_m
+    gap = np.maximum(np.maximum(lo - S, S - hi), 0.0)
+    assert np.sqrt((gap ** 2).sum(axis=1)).max() <= np.sqrt(3) * 0.5 + 1e-9
+    # every replanned path was free in the map the vehicle had when it was made
+    for e in f.events:
+        assert e.found and len(e.samples) > 1
+        assert np.allclose(e.samples[0], e.position_m, atol=1.0) or setup.world.is_free(e.samples[:1])[0]
+    d = f.to_dict()
+    for key in ("reached_goal", "collided", "min_clearance_flown_m", "replans", "replan_time_s", "distance_flown_m",
+                "time_to_goal_s", "map_errors", "history"):
+        assert key in d
+    assert d["replan_time_s"]["p50"] is not None and d["replans"] == len(d["history"])
+
+
+def test_a_right_prior_needs_no_replan():
+    sc = _scenario(None, name="right-prior")
+    _, _, f = _fly(sc, replan=True, seed=0)
+    assert f.reached_goal and not f.collided
+    assert f.replans == 0
+    assert f.pings > 10
+
+
+def test_same_seed_same_flight(wall_flights):
+    _, _, f1 = wall_flights["replan"]
+    _, _, f2 = _fly(_scenario([WALL]), replan=True, seed=3)
+    assert f1.replans == f2.replans
+    assert np.array_equal(f1.t, f2.t) and np.array_equal(f1.eta, f2.eta)
+
+
+@pytest.fixture(scope="module")
+def scenario_files(tmp_path_factory):
+    import yaml
+
+    d = tmp_path_factory.mktemp("loop")
+    out = {}
+    wall = {"name": "wall", "world": {"size": [70, 50, 30], "obstacles": []}, "start": [6, 25, 10],
+            "goal": [64, 25, 10], "truth": {"obstacles": [WALL]}}
+    closed = {**wall, "name": "closed", "truth": {"obstacles": [{"type": "box", "min": [32, -1, -1], "max": [38, 51, 31]}]}}
+    for name, sc in (("wall", wall), ("closed", closed)):
+        p = d / f"{name}.yaml"
+        p.write_text(yaml.safe_dump(sc))
+        out[name] = str(p)
+    return out
+
+
+def test_cli_replan_json(scenario_files):
+    proc = run_cli(["track", scenario_files["wall"], "--replan", "--planner", "astar", "--json"])
+    assert proc.returncode == 0, proc.stderr
+    obj = json.loads(proc.stdout)
+    assert obj["reached_goal"] and not obj["collided"] and obj["replans"] >= 1
+    assert obj["map_errors"]["n_missing"] == 1
+
+
+def test_cli_blind_collision_exit_4(scenario_files):
+    proc = run_cli(["track", scenario_files["wall"], "--blind", "--planner", "astar", "--json"])
+    assert proc.returncode == 4
+    assert json.loads(proc.stdout)["collided"] is True
+
+
+def test_cli_no_way_through_is_exit_3(scenario_files):
+    proc = run_cli(["track", scenario_files["closed"], "--replan", "--planner", "astar"])
+    assert proc.returncode == 3, proc.stdout + proc.stderr
+    assert "no path in the updated map" in proc.stdout
+
+
+@pytest.mark.parametrize("args, field", [
+    (["--sensor", "fls-default"], "--sensor"),
+    (["--replan", "--sensor", "no-such-sonar"], "sensor"),
+    (["--replan", "--planner", "astar", "--planner", "rrt"], "--planner"),
+])
+def test_cli_loop_bad_input(scenario_files, args, field):
+    assert_contract(run_cli(["track", scenario_files["wall"], *args]), code=2, names=field)
