@@ -4,7 +4,7 @@ The vehicle flies its plan on the 4-DOF model (:func:`~ftastar.vehicle.simulate.
 in the scenario's *truth* world. One simulation call flies the current path to its end; the loop
 then walks that flight ping by ping (the sonar's period) and, at each ping, casts the beams through
 the truth, fuses them into the log-odds map and, when voxels changed, rebuilds the prior world's
-affected blocks. When the rest of the path is no longer free in the updated map, the flight is cut
+affected blocks (the sonar's fan points along the flight path: :func:`_look_pitch`). When the rest of the path is no longer free in the updated map, the flight is cut
 at that ping and the replanner plans from the vehicle's pose (position and heading, the path's first
 pose tangent to it); the next simulation call starts from the vehicle's full state there. The loop
 is causal: nothing after a ping influences the flight before it.
@@ -220,6 +220,20 @@ def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float) -> np.ndarray:
     return np.vstack([here[None, :], path[j:]])
 
 
+def _look_pitch(path: np.ndarray, s_cum: np.ndarray, s_ahead: float, here: np.ndarray) -> float:
+    """Elevation (rad, + up) of the guidance's look-ahead point seen from the vehicle: where the sonar points.
+
+    The 4-DOF model keeps the hull level (pitch is not a state); a real vehicle pitches to climb or
+    dive, and its forward-looking sonar with it. Pointing the fan's centre at the look-ahead point
+    of the path is that attitude, so a climb is sensed before it is flown.
+    """
+    s = min(max(s_ahead, 0.0), float(s_cum[-1]))
+    ahead = np.array([np.interp(s, s_cum, path[:, a]) for a in range(3)])
+    d = ahead - here
+    horiz = math.hypot(float(d[0]), float(d[1]))
+    return math.atan2(float(d[2]), horiz) if horiz > 1e-9 or abs(d[2]) > 1e-9 else 0.0
+
+
 def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None = None,
                         progress: Callable[[float, str], None] | None = None) -> ReplanFlight:
     """Plan on the prior map, then fly in the truth with sensing and (optionally) replanning.
@@ -311,7 +325,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 pose = tr.eta[i]
                 next_ping += sonar.period_s
                 pings += 1
-                delta = lmap.integrate(sonar.ping(truth.occupancy, pose[:3], float(pose[3]), 0.0))
+                pitch = _look_pitch(path, s_cum, float(tr.progress_m[i]) + gains.lookahead_m, pose[:3])
+                delta = lmap.integrate(sonar.ping(truth.occupancy, pose[:3], float(pose[3]), pitch))
                 if len(delta.occupied) == 0 and len(delta.freed) == 0:
                     continue
                 t_up = time.perf_counter()
