@@ -15,12 +15,14 @@ from ftastar.world.scenario import scenario_from_dict
 from ftastar.world.truth import build_truth_world
 
 #: the prior chart is empty; the real sea has a wall across the straight route (passable round its ends)
-WALL = {"type": "box", "min": [32.0, 10.0, 0.0], "max": [38.0, 40.0, 20.0]}
+WALL = {"type": "box", "min": [55.0, 20.0, 0.0], "max": [62.0, 60.0, 20.0]}
+SIZE = [120, 80, 30]
+START, GOAL = [8, 40, 10], [112, 40, 10]
 
 
 def _scenario(truth_obstacles, name="wall", planner="improved-ft-astar"):
-    d = {"name": name, "world": {"size": [70, 50, 30], "resolution": 1.0, "obstacles": []},
-         "start": [6, 25, 10], "goal": [64, 25, 10], "planner": {"name": planner}}
+    d = {"name": name, "world": {"size": SIZE, "resolution": 1.0, "obstacles": []},
+         "start": START, "goal": GOAL, "planner": {"name": planner}}
     if truth_obstacles is not None:
         d["truth"] = {"obstacles": truth_obstacles}
     return scenario_from_dict(d)
@@ -47,7 +49,7 @@ def test_blind_flight_hits_the_missing_wall(wall_flights):
     assert f.collided and not f.reached_goal and f.reason == "collision"
     # the first contact is judged against the real surface: the hull sphere reaches the wall face
     assert truth.clearance(f.collision_point[None, :])[0] < f.body_radius_m
-    assert 32.0 - 2.0 < f.collision_point[0] < 38.0
+    assert 55.0 - 2.0 < f.collision_point[0] < 62.0
     assert f.replans == 0 and f.pings == 0
 
 
@@ -100,9 +102,9 @@ def scenario_files(tmp_path_factory):
 
     d = tmp_path_factory.mktemp("loop")
     out = {}
-    wall = {"name": "wall", "world": {"size": [70, 50, 30], "obstacles": []}, "start": [6, 25, 10],
-            "goal": [64, 25, 10], "truth": {"obstacles": [WALL]}}
-    closed = {**wall, "name": "closed", "truth": {"obstacles": [{"type": "box", "min": [32, -1, -1], "max": [38, 51, 31]}]}}
+    wall = {"name": "wall", "world": {"size": SIZE, "obstacles": []}, "start": START, "goal": GOAL,
+            "truth": {"obstacles": [WALL]}}
+    closed = {**wall, "name": "closed", "truth": {"obstacles": [{"type": "box", "min": [55, -1, -1], "max": [62, 81, 31]}]}}
     for name, sc in (("wall", wall), ("closed", closed)):
         p = d / f"{name}.yaml"
         p.write_text(yaml.safe_dump(sc))

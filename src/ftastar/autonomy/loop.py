@@ -220,6 +220,17 @@ def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float) -> np.ndarray:
     return np.vstack([here[None, :], path[j:]])
 
 
+def _predicted_contact(world: Any, future_m: np.ndarray, radius_m: float) -> bool:
+    """Whether the vehicle's predicted flight (the rest of the simulated piece) touches an obstacle of the map.
+
+    The path ahead can be free while the vehicle cannot follow it (a grid path climbing faster than
+    the vehicle can); the simulation already holds the flight the vehicle would make, so the map is
+    asked about that too: hull sphere against the map's un-inflated surfaces.
+    """
+    P = np.ascontiguousarray(future_m[::4])
+    return bool(len(P)) and bool(np.min(world.clearance(P)) < radius_m)
+
+
 def _look_pitch(path: np.ndarray, s_cum: np.ndarray, s_ahead: float, here: np.ndarray) -> float:
     """Elevation (rad, + up) of the guidance's look-ahead point seen from the vehicle: where the sonar points.
 
@@ -333,7 +344,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels())
                 pending = _merge(pending, apply_map_change(world, delta.lo_m, delta.hi_m))
                 update_s += time.perf_counter() - t_up
-                if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))):
+                if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))) and \
+                        not _predicted_contact(world, tr.eta[i:, :3], radius):
                     continue
                 if len(events) >= st.max_replans:
                     cut, stop_reason = i, REASON_REPLAN_LIMIT
