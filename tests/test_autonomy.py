@@ -114,7 +114,7 @@ def scenario_files(tmp_path_factory):
 
 def test_cli_replan_json(scenario_files):
     proc = run_cli(["track", scenario_files["wall"], "--replan", "--planner", "astar", "--json"])
-    assert proc.returncode == 0, proc.stderr
+    assert proc.returncode == 0, proc.stdout.decode()[-2000:]
     obj = json.loads(proc.stdout)
     assert obj["reached_goal"] and not obj["collided"] and obj["replans"] >= 1
     assert obj["map_errors"]["n_missing"] == 1
@@ -128,8 +128,9 @@ def test_cli_blind_collision_exit_4(scenario_files):
 
 def test_cli_no_way_through_is_exit_3(scenario_files):
     proc = run_cli(["track", scenario_files["closed"], "--replan", "--planner", "astar"])
-    assert proc.returncode == 3, proc.stdout + proc.stderr
-    assert "no path in the updated map" in proc.stdout
+    out = proc.stdout.decode()
+    assert proc.returncode == 3, out + proc.stderr.decode()
+    assert "no path in the updated map" in out
 
 
 @pytest.mark.parametrize("args, field", [

@@ -220,6 +220,26 @@ def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float) -> np.ndarray:
     return np.vstack([here[None, :], path[j:]])
 
 
+#: A replan that hits its budget is continued with the budget times these factors (the vehicle would
+#: slow down and hold meanwhile; the simulation treats the replan as instantaneous and reports its time).
+BUDGET_ESCALATION = (4.0, 16.0)
+
+
+def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: float, change: Any,
+                       budget_s: float) -> Any:
+    """``replanner.replan``; when it stops at its budget, go on with larger budgets (D* Lite keeps its state)."""
+    res = replanner.replan(position_m, heading_rad, change)
+    try:
+        for factor in BUDGET_ESCALATION:
+            if res.found or res.status != "limit":
+                break
+            replanner.budget_s = budget_s * factor
+            res = replanner.replan(position_m, heading_rad, None)
+    finally:
+        replanner.budget_s = budget_s
+    return res
+
+
 def _predicted_contact(world: Any, future_m: np.ndarray, radius_m: float) -> bool:
     """Whether the vehicle's predicted flight (the rest of the simulated piece) touches an obstacle of the map.
 
@@ -352,12 +372,12 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                     break
                 assert replanner is not None
                 t_rp = time.perf_counter()
-                res = replanner.replan(pose[:3].copy(), float(pose[3]), pending)
+                res = _replan_escalating(replanner, pose[:3].copy(), float(pose[3]), pending, st.budget_s)
                 dt_rp = time.perf_counter() - t_rp
                 events.append(ReplanEvent(
                     t_s=t_abs + float(T[i]), position_m=pose[:3].copy(), heading_rad=float(pose[3]),
                     reason="path blocked in the updated map", status=res.status, found=bool(res.found),
-                    replan_time_s=float(res.stats.get("replan_time_s", dt_rp)),
+                    replan_time_s=dt_rp,
                     update_time_s=float(getattr(pending, "time_s", 0.0) or 0.0),
                     path_length_m=float(np.sum(np.linalg.norm(np.diff(res.samples, axis=0), axis=1)))
                     if res.found else math.nan,

@@ -34,7 +34,7 @@ def add_replan_options(s: argparse.ArgumentParser) -> None:
 
 def wants_loop(args: argparse.Namespace) -> bool:
     """True when ``track`` should fly the closed loop."""
-    return bool(getattr(args, "replan", False) or getattr(args, "blind", False))
+    return any(bool(getattr(args, k, False)) for k in ("replan", "blind", "sensor", "from_scratch"))
 
 
 def _check(args: argparse.Namespace) -> None:
