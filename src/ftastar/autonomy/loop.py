@@ -23,11 +23,12 @@ from typing import Any
 
 import numpy as np
 
-from ..formatting import json_float
+from ..formatting import fmt_point, json_float
 
 #: Reasons a flight with replanning ends without reaching the goal (besides the tracker's own).
 REASON_NO_PATH = "no path in the updated map"
 REASON_REPLAN_LIMIT = "replan limit"
+REASON_HOLD = "no path in the updated map: holding"
 REASON_COLLISION = "collision"
 
 
@@ -350,7 +351,12 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
         T = tr.t
         cut = None
         stop_reason = None
-        if st.replan:
+        if events and _predicted_contact(world, tr.eta[:, :3], radius):
+            # the new path is free, but the vehicle cannot fly it clear of what it knows (a grid path
+            # climbing faster than the vehicle can): stop here rather than fly into it
+            cut, stop_reason = 0, f"{REASON_HOLD} at {fmt_point(tr.eta[0, :3])}: the replanned path cannot be flown clear " \
+                                  "of the map"
+        if st.replan and cut is None:
             while next_ping <= t_abs + T[-1] + 1e-9:
                 i = min(max(int(round((next_ping - t_abs) / st.dt)), 0), len(T) - 1)
                 pose = tr.eta[i]
@@ -397,7 +403,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
         pieces_x.append(np.hstack([tr.eta[:end], tr.nu[:end]]))
         if cut is None:
             energy += float(tr.energy_j)
-            reached, reason = bool(tr.reached_goal), str(tr.reason)
+            reached = bool(tr.reached_goal)
+            reason = str(tr.reason) if tr.reason else ("reached goal" if reached else "failed")
             t_goal = t_abs + float(tr.time_to_goal_s) if reached else math.nan
             break
         energy += float(tr.energy_j) * (float(T[cut]) / max(float(T[-1]), 1e-12))  # the flown share
