@@ -113,11 +113,22 @@ def scenario_files(tmp_path_factory):
 
 
 def test_cli_replan_json(scenario_files):
-    proc = run_cli(["track", scenario_files["wall"], "--replan", "--planner", "astar", "--json"])
+    proc = run_cli(["track", scenario_files["wall"], "--replan", "--planner", "improved-ft-astar", "--json"])
     assert proc.returncode == 0, proc.stdout.decode()[-2000:]
     obj = json.loads(proc.stdout)
     assert obj["reached_goal"] and not obj["collided"] and obj["replans"] >= 1
     assert obj["map_errors"]["n_missing"] == 1
+    assert obj["planner"] == "improved-ft-astar"
+
+
+def test_a_grid_path_the_vehicle_cannot_climb_is_not_flown_into_the_wall(scenario_files):
+    # A* ignores the climb limit: its replanned paths climb the wall faster than the vehicle can;
+    # the loop predicts the contact and holds instead of flying into the wall
+    proc = run_cli(["track", scenario_files["wall"], "--replan", "--planner", "astar", "--json"])
+    obj = json.loads(proc.stdout)
+    assert not obj["collided"]
+    if not obj["reached_goal"]:
+        assert proc.returncode == 3 and "holding" in obj["reason"]
 
 
 def test_cli_blind_collision_exit_4(scenario_files):
