@@ -27,13 +27,14 @@ ERR = dict(drop_fraction=0.3, shift_fraction=0.1, shift_m=10.0)
 
 def one_world(args: tuple) -> dict:
     seed, planner, gen, err, incremental = args
+    from ftastar.experiments.map_error import MapErrorSpec, apply_map_error
+    from ftastar.world.truth import build_truth_world, map_errors
+
     from ftastar.autonomy import ReplanSettings, fly_with_replanning
     from ftastar.errors import InputError
     from ftastar.experiments.generator import generate, scenario_yaml
-    from ftastar.experiments.map_error import MapErrorSpec, apply_map_error
     from ftastar.pipeline import prepare
     from ftastar.world.scenario import scenario_from_dict
-    from ftastar.world.truth import build_truth_world, map_errors
 
     t0 = time.perf_counter()
     g = generate({**gen, "check": "astar"}, seed)

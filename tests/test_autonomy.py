@@ -6,13 +6,12 @@ import json
 
 import numpy as np
 import pytest
+from ftastar.world.truth import build_truth_world
 
 from contract import assert_contract, run_cli
-
 from ftastar.autonomy import ReplanSettings, fly_with_replanning
 from ftastar.pipeline import prepare
 from ftastar.world.scenario import scenario_from_dict
-from ftastar.world.truth import build_truth_world
 
 #: the prior chart is empty; the real sea has a wall across the straight route (passable round its ends)
 WALL = {"type": "box", "min": [55.0, 20.0, 0.0], "max": [62.0, 60.0, 20.0]}
@@ -54,7 +53,7 @@ def test_blind_flight_hits_the_missing_wall(wall_flights):
 
 
 def test_replanning_senses_the_wall_and_goes_round(wall_flights):
-    setup, truth, f = wall_flights["replan"]
+    setup, _truth, f = wall_flights["replan"]
     assert f.reached_goal, f.reason
     assert not f.collided
     # the whole flown track keeps the hull off the real wall (independent oracle: the box's own distance)

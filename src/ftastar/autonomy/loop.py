@@ -4,7 +4,8 @@ The vehicle flies its plan on the 4-DOF model (:func:`~ftastar.vehicle.simulate.
 in the scenario's *truth* world. One simulation call flies the current path to its end; the loop
 then walks that flight ping by ping (the sonar's period) and, at each ping, casts the beams through
 the truth, fuses them into the log-odds map and, when voxels changed, rebuilds the prior world's
-affected blocks (the sonar's fan points along the flight path: :func:`_look_pitch`). When the rest of the path is no longer free in the updated map, the flight is cut
+affected blocks (the sonar's fan points along the flight path: :func:`_look_pitch`). When the rest
+of the path is no longer free in the updated map, the flight is cut
 at that ping and the replanner plans from the vehicle's pose (position and heading, the path's first
 pose tangent to it); the next simulation call starts from the vehicle's full state there. The loop
 is causal: nothing after a ping influences the flight before it.

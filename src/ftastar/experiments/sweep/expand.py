@@ -41,9 +41,20 @@ class RunConfig:
     planner: str
     params: dict
     seed: int
+    #: ``None``: plan only; ``"blind"`` / ``"replan"``: fly the plan against the scenario's truth
+    #: (:func:`ftastar.autonomy.fly_with_replanning`)
+    flight: str | None = None
+
+    @property
+    def label(self) -> str:
+        """The run's planner column: the planner, plus ``+blind`` / ``+replan`` for a flight."""
+        return self.planner if self.flight is None else f"{self.planner}+{self.flight}"
 
     def as_dict(self) -> dict:
-        return {"planner": self.planner, "params": self.params, "seed": self.seed}
+        out = {"planner": self.planner, "params": self.params, "seed": self.seed, "label": self.label}
+        if self.flight is not None:
+            out["flight"] = self.flight
+        return out
 
 
 @dataclass(slots=True)
@@ -258,7 +269,7 @@ def expand_runs(spec: SweepSpec, where: str = "spec", validate: bool = True) -> 
                 except InputError as err:
                     raise InputError(f"{where}: planners[{i}] ({err.field})", err.problem) from None
             for s in seeds:
-                out.append(RunConfig(ent.name, params, int(s)))
+                out.append(RunConfig(ent.name, params, int(s), ent.flight))
     uniq = list(dict.fromkeys(out_key(r) for r in out))
     by = {out_key(r): r for r in out}
     return [by[k] for k in uniq]
@@ -266,7 +277,7 @@ def expand_runs(spec: SweepSpec, where: str = "spec", validate: bool = True) -> 
 
 def out_key(r: RunConfig) -> str:
     """The identity of a planner run within a sweep (planner, canonical params, seed)."""
-    return canonical_json([r.planner, r.params, r.seed])
+    return canonical_json([r.label, r.params, r.seed])
 
 
 @dataclass
@@ -336,7 +347,7 @@ def plan_sweep(spec: SweepSpec, base: Path, store: ResultStore, timeout_s: float
             known = store.scenario_for_source(src.source_key)
             # not generated yet, or only failed so far: rows then carry the stand-in identity
             h = known["scenario_hash"] if known else standin_hash(src.source_key)
-        todo = [r for r in runs if run_key(h, r.planner, r.params, r.seed, src.generator_version) not in done]
+        todo = [r for r in runs if run_key(h, r.label, r.params, r.seed, src.generator_version) not in done]
         skipped += len(runs) - len(todo)
         if not todo:
             continue

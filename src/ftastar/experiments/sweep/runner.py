@@ -118,6 +118,8 @@ def _child_run(msg: dict) -> dict:
     setup = _CHILD_CACHE["setup"]
     if setup is None:
         return {"status": "infeasible", "error": info["reason"]}
+    if msg.get("flight"):
+        return _child_fly(msg, setup.scenario)
     problem = dataclasses.replace(setup.problem, seed=int(msg["seed"]))
     s2 = dataclasses.replace(setup, problem=problem)
     t0 = time.perf_counter()
@@ -132,6 +134,46 @@ def _child_run(msg: dict) -> dict:
                      "metrics": metrics, "expanded_nodes": result.expanded_nodes,
                      "search_time_s": result.search_time_s, "total_time_s": result.total_time_s,
                      "run_wall_s": wall, "run_cpu_s": cpu, "stats": stats})
+
+
+#: what a flight run (``flight: blind | replan``) stores in ``metrics``
+FLIGHT_METRICS = ("reached_goal", "collided", "replans", "min_clearance_flown_m", "distance_flown_m", "time_to_goal_s",
+                  "pings", "sensed_voxels", "map_update_time_s")
+
+
+def _child_fly(msg: dict, scenario) -> dict:
+    """Plan and fly one run against the scenario's truth (the world is rebuilt: the loop updates it)."""
+    import numpy as np
+
+    from ...autonomy import ReplanSettings, fly_with_replanning
+    from ...formatting import jsonable
+    from ...pipeline import prepare
+    from ...world.truth import build_truth_world, map_errors
+
+    t0 = time.perf_counter()
+    c0 = time.process_time()
+    setup = prepare(scenario, seed=int(msg["seed"]))
+    truth = build_truth_world(scenario)
+    if truth is None:
+        from ...world.world import build_world
+
+        truth = build_world(scenario.world, 0.0, 0.0, False, storage="sparse")
+    flight = fly_with_replanning(setup, truth, ReplanSettings(replan=msg["flight"] == "replan", planner=msg["planner"],
+                                                              params=dict(msg["params"]) or None, seed=int(msg["seed"])))
+    d = flight.to_dict()
+    metrics = {k: d[k] for k in FLIGHT_METRICS}
+    rt = d["replan_time_s"]
+    metrics.update(replan_time_p50_s=rt["p50"], replan_time_p95_s=rt["p95"], replan_time_max_s=rt["max"],
+                   replan_times_s=[float(x) for x in flight.replan_times_s()], reason=d["reason"], flight=msg["flight"])
+    if scenario.truth is not None:
+        metrics["map_errors"] = {k: v for k, v in map_errors(scenario).items() if k.startswith("n_")}
+    plan = flight.prior_plan
+    if plan.found:
+        metrics["length_m"] = float(np.sum(np.linalg.norm(np.diff(plan.samples, axis=0), axis=1)))
+    return jsonable({"status": plan.status, "found": bool(flight.reached_goal), "message": d["reason"],
+                     "metrics": metrics, "expanded_nodes": plan.expanded_nodes, "search_time_s": plan.search_time_s,
+                     "total_time_s": plan.total_time_s, "run_wall_s": time.perf_counter() - t0,
+                     "run_cpu_s": time.process_time() - c0, "stats": {}})
 
 
 def _set_pdeathsig() -> None:

@@ -56,6 +56,8 @@ class PlannerEntry(_S):
     params: dict[str, Any] = Field(default_factory=dict)
     grid: dict[str, list[Any]] = Field(default_factory=dict)
     seeds: list[int] | None = None
+    #: fly the plan against the scenario's ``truth:`` -- blind, or sensing and replanning (issue #16)
+    flight: Literal["blind", "replan"] | None = None
 
     @model_validator(mode="before")
     @classmethod

@@ -51,9 +51,9 @@ def result_row(task: dict, info: dict, run: dict, out: dict, limit: float) -> di
     metrics = out.get("metrics") or {}
     diff = info.get("difficulty") or src.get("difficulty") or {}
     row = {
-        "run_key": run_key(h, run["planner"], run["params"], run["seed"], gv),
+        "run_key": run_key(h, run.get("label", run["planner"]), run["params"], run["seed"], gv),
         "sweep": task.get("sweep"), "scenario_hash": h, "scenario_name": info.get("scenario_name"),
-        "source_key": src["source_key"], "generator_version": gv, "planner": run["planner"],
+        "source_key": src["source_key"], "generator_version": gv, "planner": run.get("label", run["planner"]),
         "params": canonical_json(run["params"]), "seed": int(run["seed"]),
         "status": out["status"], "found": bool(out.get("found", False)), "message": out.get("message"),
         "error": out.get("error"),
