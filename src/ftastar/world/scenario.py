@@ -183,6 +183,16 @@ class VehicleSpec(BaseModel):
     pitch_margin: float = Field(default=0.8, gt=0, le=1.0)
 
 
+class DatumSpec(_Strict):
+    """The local origin's geographic position (docs/frames.md): ``lat``, ``lon`` degrees (WGS84);
+    ``surface_z_m`` the local z of the sea surface (default: the world's top face)."""
+
+    lat: float = Field(gt=-90, lt=90)
+    lon: float = Field(ge=-180, le=360)
+    surface_z_m: float | None = None
+    _c = field_validator("lat", "lon", "surface_z_m")(_finite)
+
+
 class PlannerSpec(BaseModel):
     model_config = ConfigDict(extra="allow", frozen=True)
     name: str = "astar"
@@ -206,6 +216,8 @@ class Scenario(_Strict):
     currents: CurrentsValue | None = None
     #: ISO 8601 UTC departure time (sets a tide's phase, picks the slice of time-varying data)
     departure_time: str | None = None
+    #: geographic position of the local origin (ftastar.world.frames); null: none (or the terrain's)
+    datum: DatumSpec | None = None
     source_path: str | None = Field(default=None, exclude=True)
     _c = field_validator("start", "goal", "start_latlon", "goal_latlon")(_finite)
     _t = field_validator("departure_time")(check_departure_time)
@@ -229,7 +241,7 @@ class Scenario(_Strict):
         """Unset ``currents``/``departure_time`` are left out of dumps: older files and hashes stay the same."""
         d = handler(self)
         if isinstance(d, dict):
-            for k in ("currents", "departure_time"):
+            for k in ("currents", "departure_time", "datum"):
                 if d.get(k) is None:
                     d.pop(k, None)
         return d
