@@ -354,7 +354,8 @@ def test_juan_de_fuca_improved_ft_astar_keeps_altitude_on_every_sample():
     assert (-S[:, 2]).min() >= tspec.min_depth_m - 1e-9 and (-S[:, 2]).max() <= tspec.max_depth_m + 1e-9
     o = result_json(setup, res, m, with_samples=False)
     assert o["min_altitude_m"] == pytest.approx(w.terrain.path_report(S)["min_altitude_m"])
-    assert o["min_altitude_m"] >= tspec.min_altitude_m and len(o["samples_latlon"]) <= 2001
+    assert o["min_altitude_m"] >= tspec.min_altitude_m
+    assert "samples_latlon" not in o and "samples" not in o  # per-sample arrays come together (docs/frames.md)
 
 
 def test_compiled_bilinear_equals_the_numpy_expression():

@@ -85,13 +85,16 @@ class Plan:
     def waypoints_latlon(self) -> np.ndarray | None:
         """(N, 3) waypoints as latitude (deg), longitude (deg), depth (m, positive down), or None.
 
-        Available where the world is geographic (a terrain with a projection).
+        Available where the world is geographic (a terrain with a projection or a scenario
+        ``datum:``; :func:`ftastar.world.frames.frame_of`).
         """
-        terrain: Any = self.setup.world.terrain
-        if terrain is None or not self.found or len(self.waypoints_m) == 0:
+        from .world.frames import frame_of
+
+        frame = frame_of(self.setup)
+        if frame is None or not self.found or len(self.waypoints_m) == 0:
             return None
-        rep = terrain.path_report(self.waypoints_m)
-        return np.asarray(rep["samples_latlon"]) if "samples_latlon" in rep else None
+        lat, lon, depth = frame.to_latlon(self.waypoints_m)
+        return np.column_stack([lat, lon, depth])
 
     def to_dict(self, with_samples: bool = True) -> dict:
         """The JSON object ``ftastar plan --json`` prints."""

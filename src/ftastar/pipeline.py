@@ -14,6 +14,7 @@ from .errors import InputError
 from .formatting import jsonable
 from .metrics import path_metrics
 from .planners import Limits, PlanningProblem, PlanResult, make_planner
+from .world.frames import frame_of
 from .world.scenario import Scenario, load_scenario
 from .world.world import World, build_world
 
@@ -115,6 +116,7 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: in
     world = build_world(sc.world, limits.radius_m, sc.vehicle.safety_margin_m,
                         sc.vehicle.conservative_inflation, base_dir=base_dir, storage=sc.world.storage or "auto")
     terrain: Any = world.terrain
+    frame_of(world, sc)  # a 'datum:' beside a geographic terrain is refused before any planning
     start_in, goal_in = (sc.start, sc.goal) if terrain is None else terrain.resolve_endpoints(sc)
     start = world.check_endpoint("start", start_in)
     goal = world.check_endpoint("goal", goal_in)
@@ -219,10 +221,36 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
             out["samples_pitch_deg"] = np.round(np.degrees(result.pitch_rad), 3).tolist()
     terrain: Any = setup.world.terrain
     if terrain is not None and result.found:
-        # the full 0.5 m sampling of a 100 km transit is ~200,000 points; the report keeps <= 2,000
-        step = max(1, int(np.ceil(len(S) / 2000)))
         rep = terrain.path_report(S)  # altitude and depth over every sample
-        if "samples_latlon" in rep:
-            rep["samples_latlon"] = terrain.path_report(np.vstack([S[::step], S[-1:]]))["samples_latlon"]
+        rep.pop("samples_latlon", None)  # from the frame below, at the count of `samples` (docs/frames.md)
         out.update(rep)
+    out.update(frame_json(setup, result, with_samples))
     return jsonable(out)
+
+
+def frame_json(setup: Setup, result: PlanResult, with_samples: bool = True) -> dict:
+    """The geographic keys of :func:`result_json` (docs/frames.md); ``{}`` without a frame.
+
+    ``frame`` (origin, surface, CRS), ``start_latlon``/``goal_latlon`` (``[lat, lon, depth]``),
+    and with the samples: ``samples_latlon`` (``[lat, lon, depth]`` per sample, the count of
+    ``samples``) and ``samples_heading_bearing_deg`` (compass bearing from true north).
+    """
+    frame = frame_of(setup)
+    out: dict[str, Any] = {}
+    S = np.asarray(result.samples).reshape(-1, 3)
+    if with_samples and result.headings_rad is not None and len(S):
+        heading = np.asarray(result.headings_rad)
+        if frame is None:
+            out["samples_heading_bearing_deg"] = np.round(np.mod(90.0 - np.degrees(heading), 360.0), 3).tolist()
+        else:
+            out["samples_heading_bearing_deg"] = np.round(frame.compass_bearing_deg(heading, S[:, :2]), 3).tolist()
+    if frame is None:
+        return out
+    out["frame"] = frame.describe()
+    for which, p in (("start", setup.problem.start_m), ("goal", setup.problem.goal_m)):
+        lat, lon, depth = frame.to_latlon(np.asarray(p, dtype=np.float64))
+        out[which + "_latlon"] = [round(float(lat), 9), round(float(lon), 9), round(float(depth), 4)]
+    if with_samples and result.found and len(S):
+        lat, lon, depth = frame.to_latlon(S)
+        out["samples_latlon"] = np.column_stack([np.round(lat, 9), np.round(lon, 9), np.round(depth, 4)]).tolist()
+    return out

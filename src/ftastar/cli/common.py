@@ -289,6 +289,35 @@ def ignore_further_signals() -> None:
             signal.signal(s, signal.SIG_IGN)
 
 
+def add_export(parser: argparse.ArgumentParser, what: str) -> None:
+    """``--export FILE`` (repeatable): write ``what`` in the format of the file's extension (docs/exports.md)."""
+    from ..export import EXPORT_FORMATS
+
+    parser.add_argument("--export", action="append", metavar="FILE",
+                        help=f"export {what} to FILE, the format by extension: {', '.join(EXPORT_FORMATS)} "
+                             "(repeatable; lat/lon formats need a scenario 'datum:' or a geographic terrain; "
+                             "docs/exports.md)")
+
+
+def check_exports(paths: list[str] | None) -> list[Path]:
+    """Check ``--export`` destinations before any work (extension, directory, writable); [] when none."""
+    from ..export import check_export_paths
+
+    out = check_export_paths(paths, "--export")
+    for p in out:
+        _probe_write(p.parent if str(p.parent) else Path("."), "--export")
+    return out
+
+
+def check_exports_frame(paths: list[Path], setup: Any) -> None:
+    """After the world is built, before planning: refuse lat/lon ``--export`` formats without a geographic frame."""
+    if paths:
+        from ..export import check_export_frame
+        from ..world.frames import frame_of
+
+        check_export_frame(paths, frame_of(setup), "--export")
+
+
 def add_help_params(parser: argparse.ArgumentParser) -> None:
     """``--help-params``: print the chosen planner's declared parameters and exit."""
     parser.add_argument("--help-params", action="store_true",

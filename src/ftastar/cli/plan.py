@@ -12,12 +12,15 @@ from ..errors import EXIT_NO_PATH, EXIT_OK
 from ..formatting import fmt_value
 from ..outputs import atomic_path, write_text
 from .common import (
+    add_export,
     add_help_params,
     add_max_memory,
     add_quiet,
     add_seed,
     chatty,
     check_dir_option,
+    check_exports,
+    check_exports_frame,
     check_file_option,
     max_memory,
     output_dir,
@@ -39,6 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     s.add_argument("--out", metavar="DIR", help="directory for result.json and scene.png")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
+    add_export(s, "the planned path (every sample, waypoints flagged)")
     add_help_params(s)
     add_max_memory(s)
     add_quiet(s)
@@ -56,8 +60,10 @@ def run(args: argparse.Namespace) -> int:
     params = parse_params(args.param)
     check_dir_option(args.out, "--out", ("result.json", "scene.png"))
     check_file_option(args.html, "--html")
+    exports = check_exports(args.export)
     t0 = time.perf_counter()
     setup = prepare(args.scenario, seed=args.seed, max_memory_bytes=max_memory(args))
+    check_exports_frame(exports, setup)
     result, metrics = run_planner(setup, args.planner, params)
     obj = result_json(setup, result, metrics)
     obj["process_time_s"] = time.perf_counter() - t0
@@ -82,6 +88,10 @@ def run(args: argparse.Namespace) -> int:
         with atomic_path(args.html, "--html") as tmp:
             write_report(tmp, setup, {result.planner: (result, metrics)})
         wrote.append(Path(args.html))
+    if exports and result.found:
+        from ..export import track_of_plan, write_exports
+
+        wrote += [Path(f) for f in write_exports(exports, track_of_plan(setup, result))]
     if wrote and chatty(args):
         print("wrote " + ", ".join(str(p) for p in wrote))
     return EXIT_OK if result.found else EXIT_NO_PATH

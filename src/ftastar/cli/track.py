@@ -11,12 +11,15 @@ from typing import Any
 from ..errors import InputError
 from ..outputs import atomic_path
 from .common import (
+    add_export,
     add_help_params,
     add_max_memory,
     add_quiet,
     add_seed,
     chatty,
     check_dir_option,
+    check_exports,
+    check_exports_frame,
     check_file_option,
     float_value,
     max_memory,
@@ -45,6 +48,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--json", action="store_true", help="print one JSON object instead of the summary")
     s.add_argument("--out", metavar="DIR", help="directory for track.json, trajectory.csv and plots")
     s.add_argument("--html", metavar="FILE", help="write a self-contained interactive HTML report")
+    add_export(s, "the flown trajectory to FILE and the plan to FILE with '.plan' before the extension "
+                  "(several planners: '.PLANNER' inserted too)")
     add_help_params(s)
     add_max_memory(s)
     add_quiet(s)
@@ -67,8 +72,14 @@ def run(args: argparse.Namespace) -> int:
     check_dir_option(args.out, "--out", ("track.json", "trajectory.csv", "tracking_3d.png", "heading.png",
                                          "cross_track.png"))
     check_file_option(args.html, "--html")
+    exports = check_exports(args.export)
+    names = args.planner or [None]
+    for n in names if exports else []:  # the files track_export_paths will write, checked before any work
+        flown, planned = track_export_paths(exports, n, len(names))
+        check_exports([str(p) for p in flown + planned])
     t0 = time.perf_counter()
     setup = prepare(args.scenario, seed=args.seed, max_memory_bytes=max_memory(args))
+    check_exports_frame(exports, setup)
     planners = args.planner or [setup.scenario.planner.name]
     runs: dict[str, tuple[Any, Any, dict[str, Any]]] = {}
     for name in planners:
@@ -107,6 +118,27 @@ def run(args: argparse.Namespace) -> int:
             write_report(tmp, setup, {n: (r, o["plan"]) for n, (r, _, o) in runs.items()},
                          flown={n: t for n, (_, t, _) in runs.items() if t is not None})
         wrote.append(Path(args.html))
+    if exports:
+        from ..export import track_of_flight, track_of_plan, write_exports
+
+        for n, (r, t, _) in runs.items():
+            if t is None:
+                continue
+            flown, planned = track_export_paths(exports, n, len(planners))
+            wrote += [Path(f) for f in write_exports(flown, track_of_flight(setup, r, t))]
+            wrote += [Path(f) for f in write_exports(planned, track_of_plan(setup, r))]
     if wrote and chatty(args):
         print("wrote " + ", ".join(str(p) for p in wrote))
     return track_exit_code(result.found, obj)
+
+
+def track_export_paths(paths: list[Path], planner: str | None, n_planners: int) -> tuple[list[Path], list[Path]]:
+    """The files ``track --export`` writes for one planner: (flown trajectory, plan).
+
+    ``trip.gpx`` -> ``trip.gpx`` (flight) and ``trip.plan.gpx`` (plan); with several
+    planners the planner's name is inserted first: ``trip.astar.gpx``, ``trip.astar.plan.gpx``.
+    """
+    from ..export import export_path_for
+
+    base = [export_path_for(p, planner) if n_planners > 1 else Path(p) for p in paths]
+    return base, [export_path_for(p, "plan") for p in base]

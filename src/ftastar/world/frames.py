@@ -26,7 +26,7 @@ import numpy as np
 
 from ..errors import InputError
 
-__all__ = ["LocalFrame", "frame_of", "aeqd_frame", "NO_FRAME_HINT"]
+__all__ = ["NO_FRAME_HINT", "LocalFrame", "aeqd_frame", "frame_of"]
 
 #: What a user must add for lat/lon outputs (used in error messages).
 NO_FRAME_HINT = ("the world has no geographic reference; add a 'datum: {lat: .., lon: ..}' to the scenario "
