@@ -14,11 +14,13 @@ $(STAMP): pyproject.toml
 
 install: $(STAMP)
 
+# every demo output goes under DEMO_OUT (`make demo DEMO_OUT=/tmp/demo`), printed at the end
+DEMO_OUT ?= out/demo
 demo: $(STAMP)
-	$(BIN)/ftastar plan paper-6 --planner improved-ft-astar --out out/demo
-	$(BIN)/ftastar track paper-6 --planner improved-ft-astar --planner astar --out out/demo
-	$(BIN)/ftastar compare paper-6 --seeds 2 --out out/demo/compare
-	@echo "demo outputs written to $(CURDIR)/out/demo (result.json, scene.png, track.json, tracking plots, compare/)"
+	$(BIN)/ftastar plan paper-6 --planner improved-ft-astar --out $(DEMO_OUT)
+	$(BIN)/ftastar track paper-6 --planner improved-ft-astar --planner astar --out $(DEMO_OUT)
+	$(BIN)/ftastar compare paper-6 --seeds 2 --out $(DEMO_OUT)/compare
+	@echo "demo outputs written to $(abspath $(DEMO_OUT)) (result.json, scene.png, track.json, tracking plots, compare/)"
 
 # everything: lint (ruff + mypy), the API docs check, the whole suite (slow tests included)
 test: $(STAMP) browser lint docs
