@@ -35,7 +35,7 @@ def _wrote(stdout: bytes) -> list[str]:
 
 def test_plan_export_prints_what_it_wrote_and_json_stays_json(scenario, tmp_path):
     exports = [tmp_path / "p.csv", tmp_path / "p.geojson", tmp_path / "p.yaml"]
-    r = run_cli(["plan", str(scenario), *sum((["--export", str(p)] for p in exports), [])])
+    r = run_cli(["plan", str(scenario), *[a for p in exports for a in ("--export", str(p))]])
     assert r.returncode == 0, r.stderr
     assert _wrote(r.stdout) == [str(p) for p in exports] and all(p.is_file() for p in exports)
     r = run_cli(["plan", str(scenario), "--json", "--export", str(tmp_path / "j.kml")])

@@ -11,6 +11,7 @@ from __future__ import annotations
 import csv
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -190,9 +191,9 @@ def test_flight_track_exports(planned, tmp_path):
     assert tr.kind == "flight" and len(tr) == len(flight.t)
     np.testing.assert_allclose(tr.speed_m_s, np.linalg.norm(flight.ground_velocity, axis=1))
     out = write_exports([str(tmp_path / "f.gpx"), str(tmp_path / "f.csv")], tr)
-    T = gpxpy.parse(open(out[0]).read()).tracks[0].segments[0].points
+    T = gpxpy.parse(Path(out[0]).read_text()).tracks[0].segments[0].points
     _close(_to_local([p.latitude for p in T], [p.longitude for p in T], [-p.elevation for p in T]), flight.position)
-    rows = list(csv.DictReader(open(out[1])))
+    rows = list(csv.DictReader(Path(out[1]).read_text().splitlines()))
     np.testing.assert_allclose([float(r["t_s"]) for r in rows], flight.t, atol=1e-3)
 
 
@@ -214,11 +215,11 @@ def test_multi_leg_track_folders_segments_behaviours(tmp_path):
     kml = etree.parse(paths[0])
     names = [f.findtext("{http://www.opengis.net/kml/2.2}name") for f in kml.iter("{http://www.opengis.net/kml/2.2}Folder")]
     assert names == ["transit", "survey"]
-    segs = gpxpy.parse(open(paths[1]).read()).tracks[0].segments
+    segs = gpxpy.parse(Path(paths[1]).read_text()).tracks[0].segments
     assert [len(s.points) for s in segs] == [2, 3]
-    legs = _moos_points(open(paths[2]).read())
+    legs = _moos_points(Path(paths[2]).read_text())
     _close(legs[1], tr.xyz[2:, :2])
-    g = json.load(open(paths[3]))
+    g = json.loads(Path(paths[3]).read_text())
     assert [ft["properties"]["leg_name"] for ft in g["features"] if ft["geometry"]["type"] == "LineString"] == \
         ["transit", "survey"]
 
@@ -226,11 +227,11 @@ def test_multi_leg_track_folders_segments_behaviours(tmp_path):
 def test_without_a_frame_local_formats_work_and_latlon_ones_refuse(tmp_path):
     tr = _two_legs(None)
     out = write_exports([str(tmp_path / "l.csv"), str(tmp_path / "l.bhv"), str(tmp_path / "l.yml")], tr)
-    rows = list(csv.DictReader(open(out[0])))
+    rows = list(csv.DictReader(Path(out[0]).read_text().splitlines()))
     assert rows[0]["lat"] == "" and float(rows[3]["x_m"]) == 20.0
-    assert "no geographic datum" in open(out[1]).read()
-    assert len(yaml.safe_load(open(out[2]))["poses"]) == 5
+    assert "no geographic datum" in Path(out[1]).read_text()
+    assert len(yaml.safe_load(Path(out[2]).read_text())["poses"]) == 5
     for ext in (".gpx", ".kml", ".geojson", ".plan"):
-        with pytest.raises(InputError, match="--export.*datum"):
+        with pytest.raises(InputError, match=r"--export.*datum"):
             write_exports([str(tmp_path / "ok.csv"), str(tmp_path / f"l{ext}")], tr)
     assert not (tmp_path / "ok.csv").exists()  # refused before anything was written

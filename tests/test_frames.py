@@ -106,17 +106,17 @@ def test_frame_of_a_datum_scenario_and_none_without():
 
 
 def test_datum_is_validated_and_unset_datum_keeps_hashes():
-    with pytest.raises(InputError, match="datum.lat"):
+    with pytest.raises(InputError, match=r"datum\.lat"):
         _scenario(datum={"lat": 95.0, "lon": 0.0})
-    with pytest.raises(InputError, match="datum.height"):
+    with pytest.raises(InputError, match=r"datum\.height"):
         _scenario(datum={"lat": 1.0, "lon": 0.0, "height": 3})
     sc = _scenario()
     assert "datum" not in sc.model_dump(mode="json")  # dumps (and content hashes) of older files unchanged
 
 
 def test_frame_of_a_terrain_is_its_projection():
-    from ftastar.world.terrain import load_bathymetry
     from ftastar.world.scenario import TerrainSpec
+    from ftastar.world.terrain import load_bathymetry
 
     bathy = load_bathymetry(TerrainSpec(source="topobathy", region=(-124.6, -124.0, 48.2, 48.5)), (2000.0, 2000.0))
     world = SimpleNamespace(terrain=SimpleNamespace(bathy=bathy))
