@@ -201,7 +201,7 @@ def _two_legs(frame) -> ExportTrack:
     xyz = np.array([[0, 0, 10], [10, 0, 10], [10, 10, 8], [20, 10, 8], [20, 20, 8.0]])
     n = len(xyz)
     return ExportTrack(xyz, np.arange(n, dtype=float), np.ones(n), np.zeros(n), np.zeros(n), [0, 0, 1, 1, 1],
-                       [True, False, True, False, True], ["transit", "survey"], "two legs", frame)
+                       [True, False, True, False, True], ["transit, 1", "survey"], "two legs & <more>", frame)
 
 
 def test_multi_leg_track_folders_segments_behaviours(tmp_path):
@@ -214,14 +214,18 @@ def test_multi_leg_track_folders_segments_behaviours(tmp_path):
     paths = write_exports([str(tmp_path / f"m{e}") for e in (".kml", ".gpx", ".bhv", ".geojson")], tr)
     kml = etree.parse(paths[0])
     names = [f.findtext("{http://www.opengis.net/kml/2.2}name") for f in kml.iter("{http://www.opengis.net/kml/2.2}Folder")]
-    assert names == ["transit", "survey"]
-    segs = gpxpy.parse(Path(paths[1]).read_text()).tracks[0].segments
+    assert names == ["transit, 1", "survey"]
+    assert kml.findtext("{http://www.opengis.net/kml/2.2}Document/{http://www.opengis.net/kml/2.2}name") == \
+        "two legs & <more>"
+    gpx = gpxpy.parse(Path(paths[1]).read_text())
+    segs = gpx.tracks[0].segments
+    assert gpx.name == "two legs & <more>" and [p.name for p in gpx.routes[0].points] == ["WP0", "WP1", "WP2"]
     assert [len(s.points) for s in segs] == [2, 3]
     legs = _moos_points(Path(paths[2]).read_text())
     _close(legs[1], tr.xyz[2:, :2])
     g = json.loads(Path(paths[3]).read_text())
     assert [ft["properties"]["leg_name"] for ft in g["features"] if ft["geometry"]["type"] == "LineString"] == \
-        ["transit", "survey"]
+        ["transit, 1", "survey"]
 
 
 def test_without_a_frame_local_formats_work_and_latlon_ones_refuse(tmp_path):
@@ -229,6 +233,7 @@ def test_without_a_frame_local_formats_work_and_latlon_ones_refuse(tmp_path):
     out = write_exports([str(tmp_path / "l.csv"), str(tmp_path / "l.bhv"), str(tmp_path / "l.yml")], tr)
     rows = list(csv.DictReader(Path(out[0]).read_text().splitlines()))
     assert rows[0]["lat"] == "" and float(rows[3]["x_m"]) == 20.0
+    assert [r["leg_name"] for r in rows] == ["transit, 1"] * 2 + ["survey"] * 3
     assert "no geographic datum" in Path(out[1]).read_text()
     assert len(yaml.safe_load(Path(out[2]).read_text())["poses"]) == 5
     for ext in (".gpx", ".kml", ".geojson", ".plan"):

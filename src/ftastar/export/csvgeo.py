@@ -5,7 +5,6 @@ from __future__ import annotations
 import csv
 import io
 import json
-import math
 
 import numpy as np
 
@@ -16,10 +15,6 @@ CSV_COLUMNS = ("lat", "lon", "depth_m", "x_m", "y_m", "z_m", "heading_bearing_de
                "leg", "leg_name", "t_s", "waypoint")
 
 
-def _f(x: float, nd: int) -> str:
-    return f"{float(x):.{nd}f}" if math.isfinite(float(x)) else ""
-
-
 def csv_text(track: ExportTrack) -> str:
     """One row per sample in :data:`CSV_COLUMNS` order, a header row first.
 
@@ -27,21 +22,20 @@ def csv_text(track: ExportTrack) -> str:
     bearing from the frame's +y axis).
     """
     n = len(track)
-    if track.frame is not None:
-        lat, lon, depth = track.latlon("CSV")
-    else:
-        lat = lon = depth = np.full(n, np.nan)
-    brg = track.bearing_deg()
-    pitch = np.degrees(track.pitch_rad)
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(CSV_COLUMNS)
-    for i in range(n):
-        x, y, z = track.xyz[i]
-        w.writerow([_f(lat[i], 9), _f(lon[i], 9), _f(depth[i], 4), _f(x, 4), _f(y, 4), _f(z, 4), _f(brg[i], 3),
-                    _f(pitch[i], 3), _f(track.speed_m_s[i], 4), int(track.leg[i]), track.leg_names[track.leg[i]],
-                    _f(track.t_s[i], 3), int(track.waypoint[i])])
-    return buf.getvalue()
+    names = []
+    for nm in track.leg_names:  # quoted as the csv module would (a name may hold a comma or a quote)
+        b = io.StringIO()
+        csv.writer(b, lineterminator="").writerow([nm])
+        names.append(b.getvalue())
+    geo = track.frame is not None
+    lat, lon, depth = track.latlon("CSV") if geo else (np.zeros(n), np.zeros(n), np.zeros(n))
+    rest = "%.4f,%.4f,%.4f,%.3f,%.3f,%.4f,%d,%s,%.3f,%d"
+    fmt = ("%.9f,%.9f,%.4f," if geo else ",,,") + rest
+    cols = ([lat, lon, depth] if geo else []) + [track.xyz[:, 0], track.xyz[:, 1], track.xyz[:, 2], track.bearing_deg(),
+                                                 np.degrees(track.pitch_rad), track.speed_m_s]
+    rows = zip(*[c.tolist() for c in cols], track.leg.tolist(), [names[k] for k in track.leg.tolist()],
+               track.t_s.tolist(), track.waypoint.astype(int).tolist(), strict=True)
+    return ",".join(CSV_COLUMNS) + "\n" + "".join(fmt % r + "\n" for r in rows)
 
 
 def _pos(lon: float, lat: float, depth: float) -> list[float]:

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .track import ExportTrack
+from .track import ExportTrack, one_line
 
 
 def moos_text(track: ExportTrack, capture_radius_m: float = 2.0, slip_radius_m: float = 8.0,
@@ -19,7 +19,7 @@ def moos_text(track: ExportTrack, capture_radius_m: float = 2.0, slip_radius_m: 
     in the comments only (min/max per leg); fly it with a depth behaviour or use the CSV.
     ``speed`` is the leg's median speed (m/s).  Works without a geographic frame.
     """
-    lines = [f"// ftastar export: {track.name} ({track.kind})",
+    lines = [f"// ftastar export: {one_line(track.name)} ({track.kind})",
              "// points: local x east, y north (m) of ftastar's frame (docs/frames.md)"]
     if track.frame is not None:
         lat0, lon0 = track.frame.origin_latlon
@@ -35,7 +35,7 @@ def moos_text(track: ExportTrack, capture_radius_m: float = 2.0, slip_radius_m: 
             d = track.frame.surface_z_m - P[:, 2]
             zinfo = f"depth {d.min():.2f}..{d.max():.2f} m"
         safe = "".join(c if c.isalnum() else "_" for c in nm)
-        lines += ["", f"// leg {k} {nm}: {len(idx)} points, {zinfo}",
+        lines += ["", f"// leg {k} {one_line(nm)}: {len(idx)} points, {zinfo}",
                   "Behavior = BHV_Waypoint", "{",
                   f"  name           = ftastar_{k}_{safe}",
                   "  pwt            = 100",

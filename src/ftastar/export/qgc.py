@@ -53,5 +53,10 @@ def qgc_obj(track: ExportTrack) -> dict:
 
 
 def qgc_text(track: ExportTrack) -> str:
-    """:func:`qgc_obj` as indented JSON."""
-    return json.dumps(qgc_obj(track), indent=1, allow_nan=False) + "\n"
+    """:func:`qgc_obj` as JSON: indented, one mission item per line (a long path has many)."""
+    obj = qgc_obj(track)
+    items = obj["mission"]["items"]
+    obj["mission"]["items"] = "@ITEMS@"
+    head = json.dumps(obj, indent=1, allow_nan=False)
+    body = ",\n".join("   " + json.dumps(it, allow_nan=False) for it in items)
+    return head.replace('"@ITEMS@"', "[\n" + body + "\n  ]" if items else "[]") + "\n"

@@ -6,7 +6,7 @@ import math
 
 import numpy as np
 
-from .track import ExportTrack
+from .track import ExportTrack, one_line
 
 #: ``header.frame_id`` of the exported path: ftastar's local ENU frame (REP 103's ``map`` convention).
 ROS_FRAME_ID = "map"
@@ -37,13 +37,13 @@ def ros_text(track: ExportTrack) -> str:
     without a geographic frame.
     """
     q = heading_pitch_quaternion(track.heading_rad, track.pitch_rad)
-    out = [f"# ftastar export: {track.name} ({track.kind}); nav_msgs/msg/Path",
+    out = [f"# ftastar export: {one_line(track.name)} ({track.kind}); nav_msgs/msg/Path",
            "# frame: local ENU (x east, y north, z up), metres; stamps: seconds after departure"]
     if track.frame is not None:
         lat0, lon0 = track.frame.origin_latlon
         out.append(f"# datum (x = y = 0): lat {lat0:.9f}, lon {lon0:.9f}; depth = {track.frame.surface_z_m:g} - z")
     for k, nm, idx in track.legs():
-        out.append(f"# leg {k} {nm}: poses {int(idx[0])}..{int(idx[-1])}")
+        out.append(f"# leg {k} {one_line(nm)}: poses {int(idx[0])}..{int(idx[-1])}")
     wps = np.flatnonzero(track.waypoint)
     out.append("# waypoints at poses: " + " ".join(str(int(i)) for i in wps))
     out += ["header:", f"  frame_id: {ROS_FRAME_ID}", "  stamp: {sec: 0, nanosec: 0}", "poses:"]

@@ -116,29 +116,26 @@ class ExportTrack:
         return out
 
 
+def one_line(text: str) -> str:
+    """``text`` with every run of whitespace (newlines too) as one space: safe in a comment line."""
+    return " ".join(str(text).split())
+
+
 def _arc_times(xyz: np.ndarray, speed_m_s: float) -> np.ndarray:
     d = np.linalg.norm(np.diff(xyz, axis=0), axis=1) if len(xyz) > 1 else np.zeros(0)
     return np.concatenate([[0.0], np.cumsum(d)]) / speed_m_s
 
 
 def _flag_nearest(samples: np.ndarray, points: np.ndarray) -> np.ndarray:
-    """True at the sample nearest each point (points in path order; exact for samples that contain them)."""
+    """True at the sample nearest each point (exact for samples that contain the points), and at both ends."""
     flags = np.zeros(len(samples), dtype=bool)
-    if not len(samples) or not len(points):
+    if not len(samples):
         return flags
-    # blocks of points so a 200k-sample path does not build a 200k x 200k matrix
-    for lo in range(0, len(points), 256):
-        P = points[lo:lo + 256]
-        best = np.full(len(P), np.inf)
-        arg = np.zeros(len(P), dtype=np.int64)
-        for slo in range(0, len(samples), 4096):
-            d = np.linalg.norm(samples[None, slo:slo + 4096, :] - P[:, None, :], axis=2)
-            j = np.argmin(d, axis=1)
-            dj = d[np.arange(len(P)), j]
-            better = dj < best
-            best[better] = dj[better]
-            arg[better] = j[better] + slo
-        flags[arg] = True
+    if len(points):
+        from scipy.spatial import cKDTree
+
+        _, idx = cKDTree(samples).query(points)
+        flags[np.asarray(idx, dtype=np.int64)] = True
     flags[0] = flags[-1] = True
     return flags
 
