@@ -57,3 +57,13 @@ def test_export_to_a_directory_path_is_refused(tmp_path):
     (tmp_path / "d.csv").mkdir()
     msg = assert_contract(run_cli(["plan", sc, "--export", str(tmp_path / "d.csv")]), 2, "--export", tmp_path)
     assert "not a regular file" in msg
+
+
+def test_datum_beside_a_geographic_terrain_is_refused(tmp_path):
+    sc = {"name": "td", "world": {"resolution": [2000, 2000, 50], "terrain": {
+        "source": "topobathy", "region": [-124.6, -124.0, 48.2, 48.5], "min_altitude_m": 10}},
+        "start": [3000, 3000, -60], "goal": [30000, 20000, -60], "datum": {"lat": 43.1, "lon": 5.9}}
+    p = tmp_path / "td.yaml"
+    p.write_text(yaml.safe_dump(sc))
+    msg = assert_contract(run_cli(["plan", str(p), "--export", str(tmp_path / "x.gpx")]), 2, "datum", tmp_path)
+    assert "remove 'datum'" in msg and not (tmp_path / "x.gpx").exists()
