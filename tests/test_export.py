@@ -240,3 +240,11 @@ def test_without_a_frame_local_formats_work_and_latlon_ones_refuse(tmp_path):
         with pytest.raises(InputError, match=r"--export.*datum"):
             write_exports([str(tmp_path / "ok.csv"), str(tmp_path / f"l{ext}")], tr)
     assert not (tmp_path / "ok.csv").exists()  # refused before anything was written
+
+
+def test_docs_name_every_format_and_the_csv_columns():
+    from ftastar.export.csvgeo import CSV_COLUMNS
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "exports.md").read_text()
+    assert all(f"| `{ext}`" in doc for ext in EXPORT_FORMATS)
+    assert ",".join(CSV_COLUMNS) in doc  # the CSV example's header row is the current one
