@@ -170,6 +170,62 @@ class WorldSpec(_Strict):
         return r if isinstance(r, tuple) else (r, r, r)
 
 
+class TruthSpec(_Strict):
+    """The real world beside ``world:`` (the vehicle's prior map); :mod:`ftastar.world.truth` builds it.
+
+    Defined here, next to the obstacle and terrain specs it reuses (``world.truth`` imports this
+    module, so the schema cannot live there without an import cycle); re-exported as
+    ``ftastar.world.truth.TruthSpec``.  ``obstacles`` are the real obstacles (same specs as
+    ``world.obstacles``); ``terrain`` the real seabed (None: the prior's); ``currents`` the real
+    currents (None: the prior's).  ``size``/``origin``/``resolution`` may be given only equal to the
+    prior's: the truth is the same area at the same resolution (docs/replanning-maps.md).
+    """
+
+    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    terrain: TerrainSpec | None = None
+    currents: CurrentsValue | None = None
+    size: Vec3 | None = None
+    origin: Vec3 | None = None
+    resolution: float | Vec3 | None = None
+    _c = field_validator("size", "origin", "resolution")(_finite)
+
+
+def _same(a, b) -> bool:
+    return len(a) == len(b) and all(abs(float(x) - float(y)) <= 1e-9 * max(1.0, abs(float(x))) for x, y in zip(a, b))
+
+
+def check_truth_grid(world: WorldSpec, truth: TruthSpec) -> None:
+    """Refuse a ``truth:`` whose size, origin or resolution differs from the prior ``world:``'s.
+
+    Raises
+    ------
+    InputError
+        ``truth.size`` / ``truth.origin`` / ``truth.resolution``: what the prior has and what was given.
+    """
+    res = truth.resolution
+    checks = [("size", truth.size, world.size),
+              ("origin", truth.origin, world.origin),
+              ("resolution", None if res is None else (res if isinstance(res, tuple) else (res, res, res)),
+               world.resolution_xyz)]
+    for key, got, want in checks:
+        if got is None:
+            continue
+        if want is None:
+            if key == "size":  # the prior's extent comes from its voxel map or terrain: build_truth_world checks it
+                continue
+        elif _same(got, want):
+            continue
+        shown = want if key != "resolution" else world.resolution
+        raise InputError(f"truth.{key}", f"must match world.{key} {_listed(shown)} (the truth is the same area at "
+                                         f"the same resolution); got {_listed(getattr(truth, key))}")
+
+
+def _listed(v) -> str:
+    if v is None:
+        return "(not given)"
+    return "[" + ", ".join(f"{float(x):g}" for x in v) + "]" if isinstance(v, tuple) else f"{float(v):g}"
+
+
 class VehicleSpec(BaseModel):
     """Vehicle selection and overrides.  ``model`` picks a vehicle; other keys
     override its parameters (validated by the vehicle factory)."""
@@ -206,6 +262,8 @@ class Scenario(_Strict):
     currents: CurrentsValue | None = None
     #: ISO 8601 UTC departure time (sets a tide's phase, picks the slice of time-varying data)
     departure_time: str | None = None
+    #: the real world (obstacles, seabed, currents) when it differs from ``world:`` (the prior); null: the prior is right
+    truth: TruthSpec | None = None
     source_path: str | None = Field(default=None, exclude=True)
     _c = field_validator("start", "goal", "start_latlon", "goal_latlon")(_finite)
     _t = field_validator("departure_time")(check_departure_time)
@@ -224,12 +282,18 @@ class Scenario(_Strict):
                 raise ValueError(f"'{which}' ([x, y, z] metres) is required")
         return self
 
+    @model_validator(mode="after")
+    def _truth_grid(self):
+        if self.truth is not None:
+            check_truth_grid(self.world, self.truth)
+        return self
+
     @model_serializer(mode="wrap")
     def _drop_still_water(self, handler):
-        """Unset ``currents``/``departure_time`` are left out of dumps: older files and hashes stay the same."""
+        """Unset ``currents``/``departure_time``/``truth`` are left out of dumps: older files and hashes stay the same."""
         d = handler(self)
         if isinstance(d, dict):
-            for k in ("currents", "departure_time"):
+            for k in ("currents", "departure_time", "truth"):
                 if d.get(k) is None:
                     d.pop(k, None)
         return d
@@ -247,7 +311,7 @@ class Scenario(_Strict):
 # ------------------------------------------------------------------ loading
 def _loc(loc: tuple) -> str:
     out = ""
-    currents = bool(loc) and loc[0] == "currents"
+    currents = bool(loc) and (loc[0] == "currents" or tuple(loc[:2]) == ("truth", "currents"))
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
@@ -262,13 +326,16 @@ def _loc(loc: tuple) -> str:
 
 def _format_validation(err: ValidationError) -> InputError:
     e = err.errors()[0]
+    raised = (e.get("ctx") or {}).get("error")
+    if isinstance(raised, InputError):  # a validator that names its own field (truth.size)
+        return raised
     field = _loc(e["loc"])
     msg = e["msg"].removeprefix("Value error, ")
     if e["type"] == "extra_forbidden":
         msg = "unknown key"
-    elif e["type"] == "union_tag_invalid" and field.startswith("currents"):
+    elif e["type"] == "union_tag_invalid" and field.startswith(("currents", "truth.currents")):
         msg = f"unknown current type {e.get('input', {}).get('type')!r}; allowed: {', '.join(CURRENT_TYPES)}"
-    elif e["type"] == "union_tag_not_found" and field.startswith("currents"):
+    elif e["type"] == "union_tag_not_found" and field.startswith(("currents", "truth.currents")):
         msg = f"missing 'type' ({', '.join(CURRENT_TYPES)})"
     elif e["type"] == "union_tag_invalid":
         msg = f"unknown obstacle type {e.get('input', {}).get('type')!r}; allowed: sphere, box, cylinder, ellipsoid"
