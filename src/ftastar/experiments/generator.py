@@ -53,6 +53,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ..errors import InputError
 from ..world.obstacles import Box, Cylinder, Ellipsoid, Obstacle, Sphere
+from .map_error import MapErrorSpec, apply_map_error
 
 GENERATOR_VERSION = 1
 ShapeName = Literal["sphere", "box", "cylinder", "ellipsoid"]
@@ -62,6 +63,8 @@ CurrentName = Literal["none", "uniform", "shear", "double-gyre", "jet"]
 CURRENTS: tuple[CurrentName, ...] = ("none", "uniform", "shear", "double-gyre", "jet")
 #: the parameters that only shape the current (left out of the geometry's seed, and of every key when none)
 _CURRENT_KEYS = ("current", "current_ratio")
+#: the parameters that only make the prior map wrong (left out of the geometry's seed, and of every key when unset)
+_MAP_ERROR_KEYS = ("map_error", "map_error_seed")
 _META_MARK = " meta: "
 
 
@@ -95,6 +98,10 @@ class GeneratorParams(BaseModel):
     current_ratio: float | None = Field(default=None, ge=0, le=100)
     """The current's peak speed over the world as a fraction of the vehicle's cruise speed
     (required with a current, refused without one)."""
+    map_error: MapErrorSpec | None = None
+    """Make the written ``world:`` a wrong prior map and add ``truth:`` (:mod:`ftastar.experiments.map_error`)."""
+    map_error_seed: int | None = Field(default=None, ge=0)
+    """Seed of the map error's draw (default: the world's seed)."""
     name: str | None = None
 
     @field_validator("size")
@@ -151,6 +158,9 @@ class GeneratorParams(BaseModel):
         if self.current == "none":  # still water: the parameters (and keys) of before currents existed
             for k in _CURRENT_KEYS:
                 d.pop(k)
+        if self.map_error is None:  # a right map: the parameters (and keys) of before map errors existed
+            for k in _MAP_ERROR_KEYS:
+                d.pop(k)
         return json.loads(json.dumps(d, sort_keys=True))
 
     def key(self) -> str:
@@ -160,7 +170,7 @@ class GeneratorParams(BaseModel):
     def geometry_key(self) -> str:
         """Identity of what draws the obstacles and endpoints: :meth:`key` without the current options."""
         d = self.canonical()
-        for k in _CURRENT_KEYS:
+        for k in _CURRENT_KEYS + _MAP_ERROR_KEYS:
             d.pop(k, None)
         return _hash_key(d)
 
@@ -457,6 +467,17 @@ def generate(params: GeneratorParams | dict, seed: int) -> Generated:
             break
     assert last is not None  # max_tries >= 1
     d, meta, setup = last
+    err_txt = ""
+    if p.map_error is not None and meta["feasible"] is not False:
+        # the drawn (checked) world is the truth; the written world: is the wrong prior map
+        me_seed = seed if p.map_error_seed is None else int(p.map_error_seed)
+        d, report = apply_map_error(d, p.map_error, me_seed)
+        rep = report.as_dict()
+        rep.pop("spec")
+        meta["map_error"] = rep
+        setup = None  # built on the truth: the prior is another world
+        err_txt = (f"; prior map: {rep['n_dropped']} dropped, {rep['n_shifted']} shifted, {rep['n_scaled']} scaled, "
+                   f"{rep['n_unseen']} unseen")
     verdict = {True: "feasible", False: "INFEASIBLE", None: "unchecked"}[meta["feasible"]]
     extra = f" (A* path {meta['astar_length_m']:.1f} m)" if meta.get("astar_length_m") is not None else ""
     occ_txt = f", {100 * meta['occupied_fraction']:.1f} % of the voxels blocked" if meta["occupied_fraction"] is not None else ""
@@ -464,7 +485,7 @@ def generate(params: GeneratorParams | dict, seed: int) -> Generated:
     cur_txt = (f"; {cur['type']} current peaking at {cur['ratio']:g} x cruise ({cur['peak_m_s']:.2f} m/s)"
                if cur is not None else "")
     d["description"] = (f"Generated world (ftastar generator v{GENERATOR_VERSION}, seed {seed}, attempt {meta['attempt']}): "
-                        f"{meta['n_obstacles']} obstacles{occ_txt}{cur_txt}; {verdict}{extra}."
+                        f"{meta['n_obstacles']} obstacles{occ_txt}{cur_txt}{err_txt}; {verdict}{extra}."
                         f"{_META_MARK}{json.dumps(meta, sort_keys=True, separators=(',', ':'))}")
     sc = scenario_from_dict(d)
     if setup is not None:
@@ -523,4 +544,8 @@ def scenario_yaml(scenario) -> str:
     for k in ("voxel_map", "terrain", "storage"):
         if w.get(k) is None:
             w.pop(k, None)
+    t = d.get("truth")
+    if isinstance(t, dict):  # only what the truth sets (the rest is the prior's)
+        for k in [k for k, v in t.items() if v is None]:
+            t.pop(k)
     return head + yaml.dump(d, Dumper=_Dumper, sort_keys=False, width=100, allow_unicode=True)

@@ -32,9 +32,20 @@ from .grid import VoxelGrid
 from .scenario import Scenario, TruthSpec, WorldSpec
 from .world import World, build_world
 
-__all__ = ["TruthSpec", "truth_spec_as_world", "truth_as_scenario", "build_truth_world", "map_errors",
-           "obstacle_anchor", "obstacle_dims", "obstacle_extent_m", "shifted_spec", "scaled_spec",
-           "MATCH_MIN_M", "SAME_TOL"]
+__all__ = [
+    "MATCH_MIN_M",
+    "SAME_TOL",
+    "TruthSpec",
+    "build_truth_world",
+    "map_errors",
+    "obstacle_anchor",
+    "obstacle_dims",
+    "obstacle_extent_m",
+    "scaled_spec",
+    "shifted_spec",
+    "truth_as_scenario",
+    "truth_spec_as_world",
+]
 
 #: parameters equal within this (metres) are the same obstacle
 SAME_TOL = 1e-6
