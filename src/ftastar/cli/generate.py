@@ -42,6 +42,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--params", metavar="FILE", help="YAML file of generator parameters (flags override it)")
     s.add_argument("--out", metavar="FILE",
                    help="scenario YAML to write (default: stdout); with --terrain the .nc file to write (required)")
+    add_map_error_options(s)
     add_terrain_options(s, positive, nonneg)
     add_quiet(s)
     s.set_defaults(func=run)
@@ -53,12 +54,47 @@ _OBSTACLE_OPTIONS = (("obstacles", "--obstacles"), ("size", "--size"), ("resolut
                      ("size_range", "--size-range"), ("shapes", "--shapes"), ("density", "--density"),
                      ("clutter", "--clutter"), ("clutter_radius", "--clutter-radius"), ("max_tries", "--max-tries"),
                      ("check", "--check"), ("params", "--params"), ("current", "--current"),
-                     ("current_ratio", "--current-ratio"))
+                     ("current_ratio", "--current-ratio"), ("map_error", "--map-error"),
+                     ("map_error_seed", "--map-error-seed"), ("map_error_report", "--map-error-report"))
 #: options that only mean something with --terrain (dest, option)
 _TERRAIN_OPTIONS = (("cells", "--cells"), ("cell_size", "--cell-size"), ("depth", "--depth"), ("relief", "--relief"),
                     ("hurst", "--hurst"), ("ridges", "--ridges"), ("pinnacles", "--pinnacles"),
                     ("pinnacle_height", "--pinnacle-height"), ("scenario", "--scenario"),
                     ("min_altitude", "--min-altitude"), ("dz", "--dz"))
+
+
+def add_map_error_options(s: argparse.ArgumentParser) -> None:
+    """The ``--map-error`` option group: write a wrong prior map as ``world:`` and the real world as ``truth:``."""
+    m = s.add_argument_group("map errors (--map-error; docs/replanning-maps.md)")
+    m.add_argument("--map-error", metavar="KEY=VALUE,...",
+                   help="make the written world: a wrong prior map and add truth: (the drawn world), e.g. "
+                        "drop_fraction=0.3,shift_fraction=0.1,shift_m=10; keys: drop_fraction or drop_count, "
+                        "shift_fraction + shift_m (m) [+ shift_vertical=true], scale_fraction [+ scale_range=0.7:1.3], "
+                        "unseen_count [+ unseen_near_route_m, unseen_size_range=2:6], check (astar|endpoints), "
+                        "max_tries")
+    m.add_argument("--map-error-seed", type=int_value(minimum=0), metavar="N",
+                   help="seed of the map error's draw (default: --seed)")
+    m.add_argument("--map-error-report", metavar="FILE",
+                   help="also write the map-error report (what was dropped, shifted, scaled, added) as JSON")
+
+
+def parse_map_error(text: str) -> dict[str, Any]:
+    """``--map-error`` as ``{key: value}`` (values as text, ``lo:hi`` as a pair; the schema converts them)."""
+    out: dict[str, Any] = {}
+    for part in text.split(","):
+        part = part.strip()
+        if not part:
+            continue
+        key, eq, value = part.partition("=")
+        key, value = key.strip(), value.strip()
+        if not eq or not key or not value:
+            raise InputError("--map-error", f"expected key=value[,key=value...], got {text!r}")
+        if key in out:
+            raise InputError("--map-error", f"{key} given twice")
+        out[key] = value.split(":") if ":" in value else value
+    if not out:
+        raise InputError("--map-error", "give at least one key=value, e.g. drop_fraction=0.3")
+    return out
 
 
 def add_terrain_options(s: argparse.ArgumentParser, positive, nonneg) -> None:
@@ -127,6 +163,7 @@ def run(args: argparse.Namespace) -> int:
     if given:
         raise InputError(given[0], "only applies with --terrain")
     check_file_option(args.out, "--out")
+    check_file_option(args.map_error_report, "--map-error-report", (".json",))
     d: dict[str, Any] = {}
     if args.params:
         loaded = load_yaml_file(args.params, "--params")
@@ -152,12 +189,34 @@ def run(args: argparse.Namespace) -> int:
     elif d.get("current", "none") != "none" and d.get("current_ratio") is None:
         raise InputError("--current-ratio", f"--current {d['current']} needs the current's peak speed as a fraction "
                                             "of the vehicle's cruise speed, e.g. --current-ratio 0.5")
+    if args.map_error is not None:
+        from ..experiments.map_error import map_error_spec_from_dict
+
+        given = dict(d.get("map_error") or {})
+        given.update(parse_map_error(args.map_error))
+        d["map_error"] = map_error_spec_from_dict(given, "--map-error").model_dump()
+    for opt, val in (("--map-error-seed", args.map_error_seed), ("--map-error-report", args.map_error_report)):
+        if val is not None and d.get("map_error") is None:
+            raise InputError(opt, "needs --map-error (or map_error in --params)")
+    if args.map_error_seed is not None:
+        d["map_error_seed"] = args.map_error_seed
     g = generate(params_from_dict(d, "generate"), args.seed)
     text = scenario_yaml(g.scenario)
     m = g.meta
     verdict = {True: "feasible", False: "INFEASIBLE (flagged feasible: false)", None: "not checked"}[m["feasible"]]
     note = (f"{g.scenario.name}: {m['n_obstacles']} obstacles, seed {m['seed']}, attempt {m['attempt']}, {verdict}"
             + (f", A* path {m['astar_length_m']:.1f} m" if m.get("astar_length_m") is not None else ""))
+    rep = m.get("map_error")
+    if rep is not None:
+        note += (f"; prior map: {rep['n_dropped']} dropped, {rep['n_shifted']} shifted, {rep['n_scaled']} scaled, "
+                 f"{rep['n_unseen']} unseen")
+    if args.map_error_report and rep is not None:
+        import json
+
+        from ..world.truth import map_errors
+
+        body = {"scenario": g.scenario.name, "report": rep, "map_errors": map_errors(g.scenario)}
+        write_text(args.map_error_report, json.dumps(body, indent=1, sort_keys=True) + "\n", "--map-error-report")
     if args.out:
         out = write_text(args.out, text, "--out")
         if chatty(args):

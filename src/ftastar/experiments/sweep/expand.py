@@ -71,7 +71,7 @@ class Source:
 
 
 _SEQ_FIELDS = {"size", "size_range"}
-_DICT_FIELDS = {"shapes", "vehicle"}
+_DICT_FIELDS = {"shapes", "vehicle", "map_error"}
 
 
 def standin_hash(source_key: str) -> str:
@@ -133,6 +133,10 @@ def _generate_sources(grid: _GenerateGrid) -> Iterator[Source]:
                                 "density": params.density, "clutter": params.clutter}
         if params.current != "none":  # so results group by current type and strength (--by current_ratio)
             diff.update(current=params.current, current_ratio=params.current_ratio)
+        if params.map_error is not None:  # so results group by how wrong the prior was (--by map_drop_fraction)
+            diff.update(map_drop_fraction=params.map_error.drop_fraction, map_drop_count=params.map_error.drop_count,
+                        map_shift_fraction=params.map_error.shift_fraction, map_shift_m=params.map_error.shift_m,
+                        map_unseen_count=params.map_error.unseen_count)
         for k, v in point.items():
             if k not in _DICT_FIELDS:
                 diff[k] = v
