@@ -125,7 +125,8 @@ def map_error_spec_from_dict(d: Any, field: str = "map_error") -> MapErrorSpec:
         e = err.errors()[0]
         loc = ".".join(str(p) for p in e["loc"])
         msg = "unknown key" if e["type"] == "extra_forbidden" else e["msg"].removeprefix("Value error, ")
-        if e["type"] not in ("extra_forbidden", "missing") and not isinstance(e.get("input"), dict):
+        if (e["type"] not in ("extra_forbidden", "missing") and not isinstance(e.get("input"), dict)
+                and "(got " not in msg):
             msg += f" (got {e.get('input')!r})"
         raise InputError(f"{field}.{loc}" if loc else field, msg) from None
 
