@@ -55,7 +55,8 @@ _OBSTACLE_OPTIONS = (("obstacles", "--obstacles"), ("size", "--size"), ("resolut
                      ("clutter", "--clutter"), ("clutter_radius", "--clutter-radius"), ("max_tries", "--max-tries"),
                      ("check", "--check"), ("params", "--params"), ("current", "--current"),
                      ("current_ratio", "--current-ratio"), ("map_error", "--map-error"),
-                     ("map_error_seed", "--map-error-seed"), ("map_error_report", "--map-error-report"))
+                     ("map_error_seed", "--map-error-seed"), ("map_error_report", "--map-error-report"),
+                     ("map_error_from", "--map-error-from"))
 #: options that only mean something with --terrain (dest, option)
 _TERRAIN_OPTIONS = (("cells", "--cells"), ("cell_size", "--cell-size"), ("depth", "--depth"), ("relief", "--relief"),
                     ("hurst", "--hurst"), ("ridges", "--ridges"), ("pinnacles", "--pinnacles"),
@@ -76,6 +77,10 @@ def add_map_error_options(s: argparse.ArgumentParser) -> None:
                    help="seed of the map error's draw (default: --seed)")
     m.add_argument("--map-error-report", metavar="FILE",
                    help="also write the map-error report (what was dropped, shifted, scaled, added) as JSON")
+    m.add_argument("--map-error-from", metavar="SCENARIO",
+                   help="apply --map-error to this scenario (its world: is the truth) instead of drawing a world; "
+                        "needed for seabed errors (seabed_bias_m, seabed_noise_m: the true seabed is written beside "
+                        "--out as <name>-truth-seabed.npz)")
 
 
 def parse_map_error(text: str) -> dict[str, Any]:
@@ -164,6 +169,8 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(given[0], "only applies with --terrain")
     check_file_option(args.out, "--out")
     check_file_option(args.map_error_report, "--map-error-report", (".json",))
+    if args.map_error_from is not None:
+        return run_map_error_from(args)
     d: dict[str, Any] = {}
     if args.params:
         loaded = load_yaml_file(args.params, "--params")
@@ -226,6 +233,73 @@ def run(args: argparse.Namespace) -> int:
         if chatty(args):
             print(note, file=sys.stderr)
     return EXIT_NO_PATH if m["feasible"] is False else EXIT_OK
+
+
+#: options that draw a world, refused with --map-error-from (dest, option)
+_DRAW_OPTIONS = (*(o for o in _OBSTACLE_OPTIONS if not o[0].startswith("map_error")), ("name", "--name"))
+
+
+def _rebased(path: str, src_dir: str, out_dir: str) -> str:
+    """A data path relative to the input scenario, made relative to the output's directory."""
+    if path == "topobathy" or os.path.isabs(path):
+        return path
+    return os.path.relpath(os.path.abspath(os.path.join(src_dir, path)), out_dir)
+
+
+def run_map_error_from(args: argparse.Namespace) -> int:
+    """``generate --map-error-from SCENARIO``: the scenario's world is the truth; write it with a wrong prior."""
+    import json
+    from pathlib import Path
+
+    from ..experiments.generator import scenario_yaml
+    from ..experiments.map_error import apply_map_error, map_error_spec_from_dict
+    from ..world.scenario import scenario_from_dict
+    from ..world.truth import map_errors
+    from ..yaml_io import load_yaml_file
+
+    given = [opt for dest, opt in _DRAW_OPTIONS if getattr(args, dest) is not None]
+    if given:
+        raise InputError(given[0], "does not apply with --map-error-from (the scenario's world is the truth)")
+    if args.map_error is None:
+        raise InputError("--map-error-from", "needs --map-error (what to get wrong), e.g. --map-error seabed_bias_m=2")
+    spec = map_error_spec_from_dict(parse_map_error(args.map_error), "--map-error")
+    data = load_yaml_file(args.map_error_from, "--map-error-from")
+    src = scenario_from_dict(data, args.map_error_from)  # a bad scenario names its field
+    assert isinstance(data, dict)  # scenario_from_dict refuses anything else
+    src_dir = os.path.dirname(os.path.abspath(args.map_error_from))
+    out_dir = os.path.dirname(os.path.abspath(args.out)) if args.out else os.getcwd()
+    d = json.loads(json.dumps(data))
+    w = d["world"]
+    for key in ("voxel_map",):
+        if w.get(key):
+            w[key] = _rebased(w[key], src_dir, out_dir)
+    if isinstance(w.get("terrain"), dict) and w["terrain"].get("source"):
+        w["terrain"]["source"] = _rebased(w["terrain"]["source"], src_dir, out_dir)
+    terrain_out = None
+    if spec.seabed_bias_m or spec.seabed_noise_m:
+        if not args.out:
+            raise InputError("--out", "seabed errors write the true seabed beside the scenario: give --out FILE.yaml")
+        terrain_out = f"{Path(args.out).stem}-truth-seabed.npz"
+        check_file_option(os.path.join(out_dir, terrain_out), "--out")
+    seed = args.seed if args.map_error_seed is None else args.map_error_seed
+    out_d, report = apply_map_error(d, spec, seed, terrain_out, base_dir=out_dir)
+    sc = scenario_from_dict(out_d, os.path.join(out_dir, "scenario.yaml"))
+    head = (f"# {src.name} with a wrong prior map (ftastar generate --map-error-from, seed {seed}): world: is the\n"
+            f"# prior, truth: the real world; {report.summary()}\n")
+    text = head + scenario_yaml(sc)
+    note = report.summary() + (f"; true seabed {terrain_out}" if terrain_out else "")
+    if args.map_error_report:
+        body = {"scenario": sc.name, "report": report.as_dict(), "map_errors": map_errors(sc)}
+        write_text(args.map_error_report, json.dumps(body, indent=1, sort_keys=True) + "\n", "--map-error-report")
+    if args.out:
+        out = write_text(args.out, text, "--out")
+        if chatty(args):
+            print(f"wrote {out}: {note}")
+    else:
+        sys.stdout.write(text)
+        if chatty(args):
+            print(note, file=sys.stderr)
+    return EXIT_OK
 
 
 def run_terrain(args: argparse.Namespace) -> int:

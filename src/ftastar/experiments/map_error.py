@@ -18,8 +18,10 @@ astar`` (the default), A* must cross both the truth and the prior; a draw that f
 re-drawn from the same stream up to ``max_tries`` times, then refused
 (``InputError("map_error", ...)``, exit 2).
 
-Seabed errors (``seabed_bias_m``, ``seabed_noise_m``) are declared but not generated yet: they
-are refused with a message naming the field.
+Seabed errors (``seabed_bias_m``, ``seabed_noise_m``; a world with ``world.terrain``): the true
+seabed is the prior's source heights plus the bias plus seeded Gaussian noise per source node
+(no-data and land-fill nodes kept), written as ``.npz`` to ``terrain_out``; the prior keeps its
+terrain.  The truth is built on the prior's grid (:func:`ftastar.world.truth.build_truth_world`).
 """
 
 from __future__ import annotations
@@ -68,10 +70,10 @@ class MapErrorSpec(BaseModel):
     """Largest distance of an unseen obstacle's centre from the start-goal segment, m."""
     unseen_size_range: tuple[float, float] = (2.0, 6.0)
     """Range of an unseen obstacle's half-extent (radius, half side, semi-axis), m."""
-    seabed_bias_m: float = 0.0
-    """Prior seabed elevation minus the true one, m (not generated yet: must be 0)."""
-    seabed_noise_m: float = Field(default=0.0, ge=0)
-    """Standard deviation of the prior seabed's error, m (not generated yet: must be 0)."""
+    seabed_bias_m: float = Field(default=0.0, ge=-1e4, le=1e4)
+    """True seabed elevation minus the prior's, m (positive: the real seabed is shallower than charted)."""
+    seabed_noise_m: float = Field(default=0.0, ge=0, le=1e4)
+    """Standard deviation of the true seabed's seeded noise about the biased prior, m (per source node)."""
     check: Literal["astar", "endpoints"] = "astar"
     """``astar``: A* must cross the truth and the prior; ``endpoints``: only the endpoints are checked."""
     max_tries: int = Field(default=5, ge=1, le=100)
@@ -146,6 +148,8 @@ class MapErrorReport:
     unseen: list[int] = field(default_factory=list)
     n_truth: int = 0
     n_prior: int = 0
+    truth_seabed: str | None = None
+    """The true seabed file written (seabed errors), else None."""
 
     def as_dict(self) -> dict:
         """The report as plain JSON types, with the counts."""
@@ -156,9 +160,12 @@ class MapErrorReport:
 
     def summary(self) -> str:
         """One line: what the prior got wrong."""
+        sea = self.spec.get("seabed_bias_m") or self.spec.get("seabed_noise_m")
+        seabed = (f"; true seabed {self.spec['seabed_bias_m']:+g} m off the prior's, noise "
+                  f"{self.spec['seabed_noise_m']:g} m" if sea else "")
         return (f"prior map: {len(self.dropped)} of {self.n_truth - len(self.unseen)} obstacles dropped, "
                 f"{len(self.shifted)} shifted, {len(self.scaled)} scaled; {len(self.unseen)} unseen obstacles "
-                f"near the route (seed {self.seed}, draw {self.attempt})")
+                f"near the route{seabed} (seed {self.seed}, draw {self.attempt})")
 
 
 # ------------------------------------------------------------------ drawing
@@ -265,7 +272,50 @@ def _check(sc: Any, which: str, astar: bool) -> str | None:
     return None
 
 
-def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int) -> tuple[dict, MapErrorReport]:
+def _truth_seabed(sc: Any, spec: MapErrorSpec, rng: np.random.Generator, terrain_out: Any,
+                  base_dir: str | None) -> dict:
+    """Write the true seabed (the prior's + bias + noise) to ``terrain_out``; its terrain spec dict."""
+    import io
+    import zipfile
+    from pathlib import Path
+
+    from ..outputs import write_bytes
+    from ..world.terrain.readers import read_source
+
+    key = "map_error.seabed_bias_m" if spec.seabed_bias_m else "map_error.seabed_noise_m"
+    t = sc.world.terrain
+    if t is None:
+        raise InputError(key, "needs a world with a seabed (world.terrain); generated obstacle worlds have none")
+    if terrain_out is None:
+        raise InputError(key, "needs a file to write the true seabed to (terrain_out; the CLI writes it beside --out)")
+    src = read_source(t, base_dir)
+    if src.crs is not None and not src.geographic:
+        raise InputError(key, "seabed errors need a geographic (lat/lon) or plain-metre source, not a projected one")
+    vals = np.array(src.values, dtype=np.float64)
+    keep = ~np.isfinite(vals)
+    if src.fill_value is not None:
+        keep |= vals == src.fill_value
+    err = np.full(vals.shape, float(spec.seabed_bias_m))
+    if spec.seabed_noise_m > 0:
+        err += rng.normal(0.0, float(spec.seabed_noise_m), vals.shape)
+    vals = np.where(keep, vals, np.round(vals + err, 3))
+    coords = {"lat": src.v, "lon": src.u} if src.geographic else {"x_m": src.u, "y_m": src.v}
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:  # np.savez's layout, without its clock
+        for name, arr in {"elevation": vals.T, **coords}.items():
+            member = io.BytesIO()
+            np.lib.format.write_array(member, np.ascontiguousarray(arr, dtype=np.float64), allow_pickle=False)
+            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
+            info.compress_type = zipfile.ZIP_DEFLATED
+            zf.writestr(info, member.getvalue())
+    out = Path(terrain_out)
+    write_bytes(out if out.is_absolute() or base_dir is None else Path(base_dir) / out, buf.getvalue(),
+                "map_error.terrain_out")
+    return t.model_copy(update={"source": str(terrain_out), "variable": None, "cell_size_m": None}).model_dump(mode="json")
+
+
+def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int, terrain_out: Any = None,
+                    base_dir: str | None = None) -> tuple[dict, MapErrorReport]:
     """Make the prior map wrong: ``world:`` becomes the prior, ``truth:`` the real obstacles.
 
     Parameters
@@ -276,6 +326,11 @@ def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int) -
         What to get wrong (see :class:`MapErrorSpec`).
     seed : int
         Seed of ``numpy.random.default_rng``.
+    terrain_out : path-like, optional
+        Where the true seabed is written with seabed errors (``.npz``; relative to ``base_dir``);
+        the returned ``truth.terrain.source`` is this path as given.
+    base_dir : str, optional
+        Directory the scenario's relative data paths (and ``terrain_out``) are resolved against.
 
     Returns
     -------
@@ -294,17 +349,19 @@ def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int) -
     from ..world.truth import truth_as_scenario
 
     spec = map_error_spec_from_dict(spec)
-    if spec.seabed_bias_m or spec.seabed_noise_m:
-        key = "seabed_bias_m" if spec.seabed_bias_m else "seabed_noise_m"
-        raise InputError(f"map_error.{key}", "seabed errors are not generated yet (give 0); obstacle errors are")
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or int(seed) < 0:
         raise InputError("map_error.seed", f"must be an integer >= 0 (got {seed!r})")
-    sc = scenario_from_dict(scenario_dict)
+    import os
+
+    source = os.path.join(base_dir, "scenario.yaml") if base_dir is not None else None  # resolves relative paths
+    sc = scenario_from_dict(scenario_dict, source)
     if sc.truth is not None:
         raise InputError("map_error", "the scenario already has a 'truth:' section; give one whose world is the truth")
     truth_obs = [o.model_dump(mode="json") for o in sc.world.obstacles]
     n = len(truth_obs)
     rng = np.random.default_rng(int(seed))
+    seabed = (_truth_seabed(sc, spec, rng, terrain_out, base_dir)
+              if spec.seabed_bias_m or spec.seabed_noise_m else None)
     keep_clear = _keep_clear_m(sc) if spec.unseen_count else 0.0
     start = np.asarray(sc.start if sc.start is not None else (0.0, 0.0, 0.0), dtype=float)
     goal = np.asarray(sc.goal if sc.goal is not None else (0.0, 0.0, 0.0), dtype=float)
@@ -350,6 +407,8 @@ def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int) -
         out = dict(scenario_dict)
         out["world"] = {**dict(scenario_dict["world"]), "obstacles": prior}
         out["truth"] = {"obstacles": truth_all}
+        if seabed is not None:
+            out["truth"]["terrain"] = seabed
         out_sc = scenario_from_dict(out, sc.source_path)
         astar = spec.check == "astar"
         reason = (_check(truth_as_scenario(out_sc), "the truth", astar)
@@ -359,8 +418,13 @@ def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int) -
         report = MapErrorReport(int(seed), attempt, spec.canonical(), dropped,
                                 [{"index": i, "shift_m": shifts[i]} for i in shifted_i],
                                 [{"index": i, "scale": scales[i]} for i in scaled_i],
-                                list(range(n, n + len(unseen))), len(truth_all), len(prior))
+                                list(range(n, n + len(unseen))), len(truth_all), len(prior),
+                                None if seabed is None else str(terrain_out))
         return out, report
+    if seabed is not None and terrain_out is not None:  # the true seabed of a refused draw is not left behind
+        p = os.path.join(base_dir, str(terrain_out)) if base_dir is not None else str(terrain_out)
+        if os.path.exists(p):
+            os.remove(p)
     raise InputError("map_error", f"no draw in {spec.max_tries} kept the start and goal free in the prior and the truth "
                                   f"and both crossable; last: {reason}")
 

@@ -54,17 +54,20 @@ MATCH_MIN_M = 15.0
 
 
 # ------------------------------------------------------------------ building
-def truth_spec_as_world(scenario: Scenario) -> WorldSpec:
+def truth_spec_as_world(scenario: Scenario, raw: bool = True) -> WorldSpec:
     """The ``truth:`` section as a :class:`WorldSpec` on the prior's grid.
 
     The prior's size, origin and resolution (the truth's, when given, equal them), the
-    truth's obstacles, the truth's seabed (None: the prior's) and the prior's voxel map (a
-    voxel map is structure both share).  Storage is sparse.
+    truth's obstacles, the truth's seabed (None: the prior's) with ``min_altitude_m = 0`` (the
+    real surface, no planning margin above it) and the prior's voxel map (a voxel map is
+    structure both share).  Storage is sparse.
 
     Parameters
     ----------
     scenario : Scenario
         A scenario with ``truth:``.
+    raw : bool
+        Seabed with ``min_altitude_m = 0`` (the real surface); False keeps the spec's margin.
 
     Returns
     -------
@@ -79,9 +82,11 @@ def truth_spec_as_world(scenario: Scenario) -> WorldSpec:
     if truth is None:
         raise InputError("truth", "the scenario has no 'truth:' section (the prior map is the real world)")
     w = scenario.world
+    terrain = truth.terrain if truth.terrain is not None else w.terrain
+    if terrain is not None and raw:
+        terrain = terrain.model_copy(update={"min_altitude_m": 0.0})
     return WorldSpec(size=w.size, origin=w.origin, resolution=w.resolution, obstacles=list(truth.obstacles),
-                     voxel_map=w.voxel_map, terrain=truth.terrain if truth.terrain is not None else w.terrain,
-                     storage="sparse")
+                     voxel_map=w.voxel_map, terrain=terrain, storage="sparse")
 
 
 def truth_as_scenario(scenario: Scenario) -> Scenario:
@@ -94,7 +99,8 @@ def truth_as_scenario(scenario: Scenario) -> Scenario:
     if truth is None:
         return scenario
     currents = truth.currents if truth.currents is not None else scenario.currents
-    return scenario.model_copy(update={"world": truth_spec_as_world(scenario), "currents": currents, "truth": None})
+    world = truth_spec_as_world(scenario, raw=False)
+    return scenario.model_copy(update={"world": world, "currents": currents, "truth": None})
 
 
 def _base_dir(scenario: Scenario, base_dir: str | None) -> str | None:
@@ -118,9 +124,28 @@ def _grid_text(g: VoxelGrid) -> str:
     return f"origin ({o}) m, resolution ({r}) m, {g.shape[0]}x{g.shape[1]}x{g.shape[2]} voxels"
 
 
-def _same_grid(a: VoxelGrid, b: VoxelGrid) -> bool:
-    return (tuple(a.shape) == tuple(b.shape) and bool(np.allclose(a.origin, b.origin, rtol=0, atol=1e-9))
+def _same_grid(a: VoxelGrid, b: VoxelGrid, axes: int = 3) -> bool:
+    return (tuple(a.shape[:axes]) == tuple(b.shape[:axes])
+            and bool(np.allclose(a.origin[:axes], b.origin[:axes], rtol=0, atol=1e-9))
             and bool(np.allclose(a.resolution, b.resolution, rtol=1e-12, atol=0)))
+
+
+def _terrain_world_on(spec: WorldSpec, grid: VoxelGrid, base_dir: str | None) -> World:
+    """The truth's seabed world on the prior's grid (a seabed deeper or shallower than the prior's
+    gives another vertical extent; the truth keeps the prior's)."""
+    from .obstacles import obstacle_from_spec
+    from .store import build_block_occupancy
+    from .terrain import terrain_grid
+
+    terrain, own = terrain_grid(spec, base_dir, with_field=False, dense=False)
+    if not _same_grid(own, grid, axes=2):
+        raise InputError("truth.terrain", clip_message(
+            f"must cover the prior's area ({_grid_text(grid)}; the truth is the same area at the same "
+            f"resolution); the truth's seabed gives {_grid_text(own)}"))
+    terrain.grid = grid
+    obstacles = [obstacle_from_spec(o) for o in spec.obstacles]
+    occ = build_block_occupancy(grid, obstacles, 0.0, terrain, 0.0)
+    return World(grid, obstacles, occ, 0.0, None, terrain, {}, storage="sparse", terrain_clearance_m=0.0)
 
 
 def build_truth_world(scenario: Scenario, base_dir: str | None = None,
@@ -149,14 +174,18 @@ def build_truth_world(scenario: Scenario, base_dir: str | None = None,
     Raises
     ------
     InputError
-        ``truth.terrain``: the truth's seabed gives another grid than the prior's.
+        ``truth.terrain``: the truth's seabed covers another area or resolution than the prior's
+        (a different depth range is fine: the truth is built on the prior's vertical extent).
     """
     if scenario.truth is None:
         return None
     bd = _base_dir(scenario, base_dir)
     spec = truth_spec_as_world(scenario)
+    if scenario.truth.terrain is not None and spec.voxel_map is None:
+        want = prior_grid if prior_grid is not None else _prior_grid(scenario, bd)
+        return _terrain_world_on(spec, want, bd)
     world = build_world(spec, 0.0, 0.0, False, base_dir=bd, with_field=False, storage="sparse")
-    if scenario.truth.terrain is not None or spec.voxel_map is not None or prior_grid is not None:
+    if spec.voxel_map is not None or prior_grid is not None:
         want = prior_grid if prior_grid is not None else _prior_grid(scenario, bd)
         if not _same_grid(world.grid, want):
             raise InputError("truth.terrain" if scenario.truth.terrain is not None else "truth",
@@ -331,9 +360,9 @@ def _seabed_error(scenario: Scenario, base_dir: str | None) -> dict | None:
     diff = diff[np.isfinite(diff)]
     if diff.size == 0:
         return None
-    return {"bias_mean_m": _r6(-float(np.mean(diff))), "rms_m": _r6(float(np.sqrt(np.mean(diff ** 2)))),
+    return {"bias_mean_m": _r6(float(np.mean(diff))), "rms_m": _r6(float(np.sqrt(np.mean(diff ** 2)))),
             "max_abs_m": _r6(float(np.max(np.abs(diff)))), "n_columns": int(diff.size),
-            "convention": "prior seabed elevation minus true seabed elevation"}
+            "convention": "true seabed elevation minus the prior's"}
 
 
 def map_errors(scenario: Scenario, base_dir: str | None = None, match_min_m: float = MATCH_MIN_M) -> dict:
@@ -356,9 +385,10 @@ def map_errors(scenario: Scenario, base_dir: str | None = None, match_min_m: flo
         = prior anchor minus true anchor, ``distance_m``), ``scaled`` (also ``prior_index``,
         ``scale`` = prior size / true size, ``scale_axes`` per shape parameter), ``phantom``
         (prior obstacles not in the truth; ``index`` in ``world.obstacles``), ``n_missing``,
-        ``n_shifted``, ``n_scaled``, ``n_phantom``, and ``seabed``: ``bias_mean_m`` (prior minus
-        true seabed elevation, mean), ``rms_m``, ``max_abs_m`` over the grid's columns, or
-        None when the truth gives no seabed of its own.
+        ``n_shifted``, ``n_scaled``, ``n_phantom``, and ``seabed``: ``bias_mean_m`` (true minus
+        prior seabed elevation, mean over the grid's columns), ``rms_m``, ``max_abs_m``, or None
+        when the truth gives no seabed of its own.  Each sign is the one its generator
+        parameter has (:class:`~ftastar.experiments.map_error.MapErrorSpec`).
     """
     out: dict[str, Any] = {"missing": [], "shifted": [], "scaled": [], "phantom": []}
     if scenario.truth is None:
