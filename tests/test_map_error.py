@@ -147,3 +147,65 @@ def test_cli_generate_map_error_writes_both_byte_for_byte(tmp_path):
     rep = json.loads((tmp_path / "a.json").read_text())
     assert rep["map_errors"]["n_missing"] == rep["report"]["n_dropped"] == 5
     assert len(sc.truth.obstacles) == 16 and len(sc.world.obstacles) == 11
+
+
+# ------------------------------------------------------------------ seabed errors
+@pytest.fixture(scope="module")
+def seabed_case(tmp_path_factory):
+    from ftastar.experiments.seabed import SeabedParams, generate_seabed, seabed_scenario, write_seabed
+
+    d = tmp_path_factory.mktemp("seabed")
+    bed = generate_seabed(SeabedParams(nx=32, ny=32, cell_size_m=2.0, depth_m=30.0, relief_m=3.0, ridges=1,
+                                       pinnacles=1, seed=5))
+    write_seabed(bed, d / "bed.nc")
+    prior = seabed_scenario(bed, "bed.nc", min_altitude_m=3.0, planner="astar")
+    spec = {"seabed_bias_m": 2.0, "seabed_noise_m": 0.5, "check": "endpoints"}
+    out, rep = apply_map_error(prior, spec, 9, terrain_out="truth-bed.npz", base_dir=str(d))
+    return d, bed, prior, out, rep
+
+
+def test_seabed_error_is_bias_plus_noise(seabed_case):
+    d, bed, prior, out, rep = seabed_case
+    truth_src = np.load(d / "truth-bed.npz")
+    err = truth_src["elevation"] - bed.elevation_m  # rows = y, as written
+    assert err.mean() == pytest.approx(2.0, abs=0.1)
+    assert err.std() == pytest.approx(0.5, abs=0.1)
+    assert out["world"]["terrain"] == prior["world"]["terrain"]  # the prior keeps its seabed
+    assert out["truth"]["terrain"]["source"] == "truth-bed.npz" and rep.truth_seabed == "truth-bed.npz"
+    me = map_errors(scenario_from_dict(out, str(d / "s.yaml")))
+    assert me["seabed"]["bias_mean_m"] == pytest.approx(2.0, abs=0.1)
+    assert me["seabed"]["rms_m"] == pytest.approx(np.sqrt(2.0 ** 2 + 0.5 ** 2), abs=0.15)
+    # the same seed writes the same bytes
+    apply_map_error(prior, rep.spec, 9, terrain_out="again.npz", base_dir=str(d))
+    assert (d / "again.npz").read_bytes() == (d / "truth-bed.npz").read_bytes()
+
+
+def test_seabed_truth_world_on_the_prior_grid(seabed_case):
+    d, bed, prior, out, rep = seabed_case
+    sc = scenario_from_dict(out, str(d / "s.yaml"))
+    pw = prepare(sc).world
+    tw = build_truth_world(sc)
+    assert tw.grid.shape == pw.grid.shape
+    assert np.array_equal(tw.grid.origin, pw.grid.origin) and np.array_equal(tw.grid.resolution, pw.grid.resolution)
+    # the truth's clearance is the distance to the true seabed, about 2 m less than to the prior's
+    rng = np.random.default_rng(0)
+    P = np.column_stack([rng.uniform(10, 50, 50), rng.uniform(10, 50, 50), np.full(50, -10.0)])
+    gap = pw.terrain.clearance(P) - tw.clearance(P)
+    assert np.median(gap) == pytest.approx(2.0, abs=0.5)
+
+
+def test_seabed_error_needs_a_terrain(world_dict):
+    with pytest.raises(InputError) as ei:
+        apply_map_error(world_dict, {"seabed_bias_m": 1.0}, 0, terrain_out="x.npz")
+    assert ei.value.field == "map_error.seabed_bias_m"
+
+
+def test_truth_seabed_of_another_area_is_refused(seabed_case):
+    from ftastar.experiments.seabed import SeabedParams, generate_seabed, write_seabed
+
+    d, bed, prior, out, rep = seabed_case
+    write_seabed(generate_seabed(SeabedParams(nx=24, ny=32, cell_size_m=2.0, depth_m=30.0, seed=1)), d / "other.nc")
+    bad = {**prior, "truth": {"terrain": {**prior["world"]["terrain"], "source": "other.nc"}}}
+    with pytest.raises(InputError) as ei:
+        build_truth_world(scenario_from_dict(bad, str(d / "s.yaml")))
+    assert ei.value.field == "truth.terrain" and "same area" in str(ei.value)
