@@ -181,7 +181,7 @@ def test_seabed_error_is_bias_plus_noise(seabed_case):
 
 
 def test_seabed_truth_world_on_the_prior_grid(seabed_case):
-    d, bed, prior, out, rep = seabed_case
+    d, out = seabed_case[0], seabed_case[3]
     sc = scenario_from_dict(out, str(d / "s.yaml"))
     pw = prepare(sc).world
     tw = build_truth_world(sc)
@@ -203,7 +203,7 @@ def test_seabed_error_needs_a_terrain(world_dict):
 def test_truth_seabed_of_another_area_is_refused(seabed_case):
     from ftastar.experiments.seabed import SeabedParams, generate_seabed, write_seabed
 
-    d, bed, prior, out, rep = seabed_case
+    d, prior = seabed_case[0], seabed_case[2]
     write_seabed(generate_seabed(SeabedParams(nx=24, ny=32, cell_size_m=2.0, depth_m=30.0, seed=1)), d / "other.nc")
     bad = {**prior, "truth": {"terrain": {**prior["world"]["terrain"], "source": "other.nc"}}}
     with pytest.raises(InputError) as ei:

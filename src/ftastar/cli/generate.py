@@ -199,9 +199,9 @@ def run(args: argparse.Namespace) -> int:
     if args.map_error is not None:
         from ..experiments.map_error import map_error_spec_from_dict
 
-        given = dict(d.get("map_error") or {})
-        given.update(parse_map_error(args.map_error))
-        d["map_error"] = map_error_spec_from_dict(given, "--map-error").model_dump()
+        me: dict[str, Any] = dict(d.get("map_error") or {})
+        me.update(parse_map_error(args.map_error))
+        d["map_error"] = map_error_spec_from_dict(me, "--map-error").model_dump()
     for opt, val in (("--map-error-seed", args.map_error_seed), ("--map-error-report", args.map_error_report)):
         if val is not None and d.get("map_error") is None:
             raise InputError(opt, "needs --map-error (or map_error in --params)")
