@@ -376,7 +376,8 @@ def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int, t
         if k_drop > n:
             raise InputError("map_error.drop_count", f"the world has only {n} obstacles (got {k_drop})")
         dropped = _pick(rng, list(range(n)), k_drop)
-        kept = [i for i in range(n) if i not in set(dropped)]
+        gone = set(dropped)
+        kept = [i for i in range(n) if i not in gone]
         shifted_i = _pick(rng, kept, _count(spec.shift_fraction, n))
         shifts = {}
         for i in shifted_i:

@@ -114,7 +114,11 @@ def _prior_grid(scenario: Scenario, base_dir: str | None) -> VoxelGrid:
     if w.voxel_map is None and w.terrain is None:
         assert w.size is not None  # WorldSpec requires a size, a voxel map or a terrain
         return VoxelGrid.from_size(w.size, w.resolution_xyz, w.origin, field="world.size", with_field=False)
-    # a voxel map or a seabed sets the prior's extent: build it (raw, no inflation) for its grid
+    if w.voxel_map is None:  # the seabed sets the prior's extent (no occupancy needed)
+        from .terrain import terrain_grid
+
+        return terrain_grid(w, base_dir, with_field=False, dense=False)[1]
+    # a voxel map sets the prior's extent: build it (raw, no inflation) for its grid
     return build_world(w, 0.0, 0.0, False, base_dir=base_dir, with_field=False, storage="sparse").grid
 
 
@@ -312,30 +316,38 @@ def match_obstacles(truth: list, prior: list, match_min_m: float = MATCH_MIN_M) 
         ``same`` and ``near``: lists of (truth index, prior index); ``missing``: truth indices;
         ``phantom``: prior indices.
     """
+    from scipy.spatial import cKDTree
+
     T = [_spec_dict(s) for s in truth]
     P = [_spec_dict(s) for s in prior]
     free_t = set(range(len(T)))
     free_p = set(range(len(P)))
     same: list[tuple[int, int]] = []
+    near: list[tuple[int, int]] = []
+    if not T or not P:
+        return {"same": same, "near": near, "missing": sorted(free_t), "phantom": sorted(free_p)}
+    anchors_p = np.array([obstacle_anchor(o) for o in P])
+    extent_p = np.array([obstacle_extent_m(o) for o in P])
+    tree = cKDTree(anchors_p)  # candidates by anchor distance: no all-pairs loop over big lists
     for i in range(len(T)):
-        for j in sorted(free_p):
-            if _same_params(T[i], P[j]):
+        for j in sorted(tree.query_ball_point(obstacle_anchor(T[i]), 2.0 * SAME_TOL)):
+            if j in free_p and _same_params(T[i], P[j]):
                 same.append((i, j))
                 free_t.discard(i)
                 free_p.discard(j)
                 break
     cands: list[tuple[int, float, int, int]] = []
+    far = 2.0 * float(extent_p.max())
     for i in sorted(free_t):
         ai, di, ri = obstacle_anchor(T[i]), obstacle_dims(T[i]), obstacle_extent_m(T[i])
-        for j in sorted(free_p):
-            if P[j]["type"] != T[i]["type"]:
+        for j in sorted(tree.query_ball_point(ai, max(2.0 * ri, far, float(match_min_m)))):
+            if j not in free_p or P[j]["type"] != T[i]["type"]:
                 continue
-            dist = float(np.linalg.norm(obstacle_anchor(P[j]) - ai))
-            gate = max(2.0 * ri, 2.0 * obstacle_extent_m(P[j]), float(match_min_m))
+            dist = float(np.linalg.norm(anchors_p[j] - ai))
+            gate = max(2.0 * ri, 2.0 * float(extent_p[j]), float(match_min_m))
             if dist <= gate:
                 reshaped = int(not bool(np.all(np.abs(obstacle_dims(P[j]) - di) <= SAME_TOL)))
                 cands.append((reshaped, dist, i, j))
-    near: list[tuple[int, int]] = []
     for _reshaped, _dist, i, j in sorted(cands):
         if i in free_t and j in free_p:
             near.append((i, j))
