@@ -35,6 +35,12 @@ the current options -- the same seed gives the same obstacle world for every cur
 strength, so studies compare planners on paired worlds -- and with ``current: none`` (the
 default) every file, key and hash is what it was before the option existed.
 
+Map errors (``map_error``: a :class:`~ftastar.experiments.map_error.MapErrorSpec`;
+``map_error_seed``, default the world's seed): the drawn, checked world becomes the scenario's
+``truth:`` and the written ``world:`` a wrong prior map (:func:`apply_map_error`); the report is
+stored in the metadata (``map_error``).  Like the current options they are left out of the
+geometry's seed, and unset they leave every file, key and hash as before.
+
 Terrain: ``terrain: off`` is the only choice for now; :func:`_terrain_section`
 is the hook where a generated seabed will plug in.
 """
