@@ -209,3 +209,24 @@ def test_truth_seabed_of_another_area_is_refused(seabed_case):
     with pytest.raises(InputError) as ei:
         build_truth_world(scenario_from_dict(bad, str(d / "s.yaml")))
     assert ei.value.field == "truth.terrain" and "same area" in str(ei.value)
+
+
+def test_sweep_generate_entries_take_map_error(tmp_path):
+    from ftastar.experiments.sweep.expand import expand_sources
+    from ftastar.experiments.sweep.spec import spec_from_dict
+
+    spec = spec_from_dict({"name": "me", "planners": ["astar"], "scenarios": [
+        {"generate": {**GEN, "count": 2, "map_error": [{"drop_fraction": 0.3}, STUDY]}},
+        {"generate": {**GEN, "count": 2}}]})
+    src = expand_sources(spec, tmp_path)
+    assert len(src) == 6
+    with_error = [s for s in src if "map_error" in s.generator]
+    assert len(with_error) == 4 and {s.difficulty["map_drop_fraction"] for s in with_error} == {0.3}
+    assert {s.difficulty["map_shift_m"] for s in with_error} == {None, 10.0}
+    assert len({s.source_key for s in src}) == 6  # a map error is another world to run
+    g = generate(with_error[-1].generator, with_error[-1].seed)  # what a sweep worker does
+    assert g.scenario.truth is not None and g.meta["map_error"]["n_shifted"] == 2
+    with pytest.raises(InputError) as ei:
+        expand_sources(spec_from_dict({"name": "me", "planners": ["astar"], "scenarios": [
+            {"generate": {**GEN, "map_error": {"drop_fraction": 2}}}]}), tmp_path)
+    assert "map_error.drop_fraction" in ei.value.field
