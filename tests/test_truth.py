@@ -135,3 +135,13 @@ def test_plan_ignores_the_truth(sc, planner):
     assert np.array_equal(r1.waypoints, r2.waypoints)
     assert np.array_equal(r1.samples, r2.samples)
     assert m1["length_m"] == m2["length_m"]
+
+
+def test_truth_currents_default_to_the_prior_s():
+    cur = {"type": "uniform", "velocity": [0.2, 0.0, 0.0]}
+    real = {"type": "uniform", "velocity": [0.0, -0.4, 0.0]}
+    own = scenario_from_dict({**scenario_dict({"obstacles": TRUTH, "currents": real}), "currents": cur})
+    inherited = scenario_from_dict({**scenario_dict({"obstacles": TRUTH}), "currents": cur})
+    assert truth_as_scenario(own).currents.model_dump(mode="json")["velocity"] == [0.0, -0.4, 0.0]
+    assert truth_as_scenario(inherited).currents.model_dump(mode="json")["velocity"] == [0.2, 0.0, 0.0]
+    assert own.currents.model_dump(mode="json")["velocity"] == [0.2, 0.0, 0.0]  # planning keeps the prior's
