@@ -81,3 +81,11 @@ def test_bad_map_error_exit_2(tmp_path, case):
     proc = run_cli([*args, *extra, *([] if "--terrain" in extra else ["--out", "s.yaml"])], cwd=tmp_path)
     assert_contract(proc, 2, names=field, out_dir=tmp_path)
     assert not (tmp_path / "s.yaml").exists() and not (tmp_path / "s.nc").exists()
+
+
+def test_truth_size_with_a_terrain_prior_exit_2(tmp_path):
+    d = {"name": "t", "world": {"terrain": {"source": "topobathy", "region": [-124.0, -123.9, 48.1, 48.2]}},
+         "start": [10.0, 10.0, -5.0], "goal": [20.0, 20.0, -5.0], "truth": {"size": [100, 100, 50]}}
+    p = tmp_path / "s.yaml"
+    p.write_text(yaml.safe_dump(d, sort_keys=False))
+    assert_contract(run_cli(["plan", str(p)]), 2, names="truth.size", out_dir=tmp_path)

@@ -103,13 +103,6 @@ class MapErrorSpec(BaseModel):
             raise ValueError(f"shift_fraction={self.shift_fraction:g} needs shift_m (how far, metres, > 0)")
         return self
 
-    @property
-    def is_null(self) -> bool:
-        """True when the spec changes nothing (the prior is the truth)."""
-        return (not self.drop_fraction and not self.drop_count and not self.shift_fraction
-                and not self.scale_fraction and not self.unseen_count and not self.seabed_bias_m
-                and not self.seabed_noise_m)
-
     def canonical(self) -> dict:
         """All parameters (defaults included) as plain JSON types."""
         return self.model_dump(mode="json")

@@ -210,10 +210,10 @@ def check_truth_grid(world: WorldSpec, truth: TruthSpec) -> None:
     for key, got, want in checks:
         if got is None:
             continue
-        if want is None:
-            if key == "size":  # the prior's extent comes from its voxel map or terrain: build_truth_world checks it
-                continue
-        elif _same(got, want):
+        if want is None:  # only size: the prior's voxel map or seabed sets its extent
+            raise InputError("truth.size", "not used here: the prior's voxel map or terrain sets the extent (the truth "
+                                           "is the same area at the same resolution); remove it")
+        if _same(got, want):
             continue
         shown = want if key != "resolution" else world.resolution
         raise InputError(f"truth.{key}", f"must match world.{key} {_listed(shown)} (the truth is the same area at "
