@@ -230,3 +230,12 @@ def test_sweep_generate_entries_take_map_error(tmp_path):
         expand_sources(spec_from_dict({"name": "me", "planners": ["astar"], "scenarios": [
             {"generate": {**GEN, "map_error": {"drop_fraction": 2}}}]}), tmp_path)
     assert "map_error.drop_fraction" in ei.value.field
+
+
+def test_generator_flags_a_world_whose_map_error_fails():
+    huge = {"unseen_count": 1, "unseen_near_route_m": 0.0, "unseen_size_range": [60.0, 60.0], "max_tries": 1}
+    g = generate({**GEN, "check": "endpoints", "map_error": huge}, 3)
+    assert g.meta["feasible"] is False and g.meta["reason"].startswith("map_error:")
+    assert g.scenario.truth is None and g.setup is None
+    with pytest.raises(InputError):
+        generate({**GEN, "check": "endpoints", "map_error": huge}, 3, strict_map_error=True)

@@ -207,7 +207,7 @@ def run(args: argparse.Namespace) -> int:
             raise InputError(opt, "needs --map-error (or map_error in --params)")
     if args.map_error_seed is not None:
         d["map_error_seed"] = args.map_error_seed
-    g = generate(params_from_dict(d, "generate"), args.seed)
+    g = generate(params_from_dict(d, "generate"), args.seed, strict_map_error=True)
     text = scenario_yaml(g.scenario)
     m = g.meta
     verdict = {True: "feasible", False: "INFEASIBLE (flagged feasible: false)", None: "not checked"}[m["feasible"]]

@@ -406,8 +406,13 @@ class Generated:
     setup: Any = None
 
 
-def generate(params: GeneratorParams | dict, seed: int) -> Generated:
-    """Generate a world; keeps the :class:`~ftastar.pipeline.Setup` built by the check (for reuse)."""
+def generate(params: GeneratorParams | dict, seed: int, strict_map_error: bool = False) -> Generated:
+    """Generate a world; keeps the :class:`~ftastar.pipeline.Setup` built by the check (for reuse).
+
+    A map error (``params.map_error``) that cannot keep the endpoints free flags the world
+    infeasible (``feasible: false`` with the reason; sweeps record it so), or with
+    ``strict_map_error`` raises the :class:`~ftastar.errors.InputError` (``generate --map-error``).
+    """
     from ..pipeline import prepare
     from ..planners import make_planner
     from ..world.scenario import scenario_from_dict
@@ -477,13 +482,21 @@ def generate(params: GeneratorParams | dict, seed: int) -> Generated:
     if p.map_error is not None and meta["feasible"] is not False:
         # the drawn (checked) world is the truth; the written world: is the wrong prior map
         me_seed = seed if p.map_error_seed is None else int(p.map_error_seed)
-        d, report = apply_map_error(d, p.map_error, me_seed)
-        rep = report.as_dict()
-        rep.pop("spec")
-        meta["map_error"] = rep
-        setup = None  # built on the truth: the prior is another world
-        err_txt = (f"; prior map: {rep['n_dropped']} dropped, {rep['n_shifted']} shifted, {rep['n_scaled']} scaled, "
-                   f"{rep['n_unseen']} unseen")
+        try:
+            d, report = apply_map_error(d, p.map_error, me_seed)
+        except InputError as err:
+            if strict_map_error:
+                raise
+            meta.update(feasible=False, reason=str(err))
+            setup = None
+            err_txt = "; map error not applied"
+        else:
+            rep = report.as_dict()
+            rep.pop("spec")
+            meta["map_error"] = rep
+            setup = None  # built on the truth: the prior is another world
+            err_txt = (f"; prior map: {rep['n_dropped']} dropped, {rep['n_shifted']} shifted, "
+                       f"{rep['n_scaled']} scaled, {rep['n_unseen']} unseen")
     verdict = {True: "feasible", False: "INFEASIBLE", None: "unchecked"}[meta["feasible"]]
     extra = f" (A* path {meta['astar_length_m']:.1f} m)" if meta.get("astar_length_m") is not None else ""
     occ_txt = f", {100 * meta['occupied_fraction']:.1f} % of the voxels blocked" if meta["occupied_fraction"] is not None else ""
