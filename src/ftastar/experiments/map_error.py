@@ -10,9 +10,10 @@ route (their centre at most ``unseen_near_route_m`` from it, never covering the 
 the goal).  The report (:class:`MapErrorReport`) says what was done;
 :func:`ftastar.world.truth.map_errors` recomputes it from the two obstacle lists.
 
-Drawn with ``numpy.random.default_rng(seed)`` (PCG64; only ``random``/``integers``/
-``permutation``-style calls, whose streams numpy keeps stable), coordinates rounded to 1 mm:
-the same scenario, spec and seed give the same output, byte for byte.  The start and goal
+Drawn with ``numpy.random.default_rng(seed)`` (PCG64), coordinates rounded to 1 mm: the same
+scenario, spec and seed give the same output, byte for byte, with a given numpy (numpy does
+not promise a distribution's stream across releases; the generator's worlds themselves use
+Python's :class:`random.Random`).  The start and goal
 must stay free (in the vehicle's inflated occupancy) in both maps and, with ``check:
 astar`` (the default), A* must cross both the truth and the prior; a draw that fails is
 re-drawn from the same stream up to ``max_tries`` times, then refused
@@ -27,6 +28,7 @@ terrain.  The truth is built on the prior's grid (:func:`ftastar.world.truth.bui
 from __future__ import annotations
 
 import math
+import os
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
 
@@ -344,8 +346,6 @@ def apply_map_error(scenario_dict: dict, spec: MapErrorSpec | dict, seed: int, t
     spec = map_error_spec_from_dict(spec)
     if not isinstance(seed, (int, np.integer)) or isinstance(seed, bool) or int(seed) < 0:
         raise InputError("map_error.seed", f"must be an integer >= 0 (got {seed!r})")
-    import os
-
     source = os.path.join(base_dir, "scenario.yaml") if base_dir is not None else None  # resolves relative paths
     sc = scenario_from_dict(scenario_dict, source)
     if sc.truth is not None:
