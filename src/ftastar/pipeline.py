@@ -113,7 +113,8 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: in
     limits = limits_of(vehicle, sc.vehicle)
     base_dir = str(Path(sc.source_path).parent) if sc.source_path else None
     world = build_world(sc.world, limits.radius_m, sc.vehicle.safety_margin_m,
-                        sc.vehicle.conservative_inflation, base_dir=base_dir, storage=sc.world.storage or "auto")
+                        sc.vehicle.conservative_inflation, base_dir=base_dir, storage=sc.world.storage or "auto",
+                        scenario=sc)
     terrain: Any = world.terrain
     start_in, goal_in = (sc.start, sc.goal) if terrain is None else terrain.resolve_endpoints(sc)
     start = world.check_endpoint("start", start_in)

@@ -24,6 +24,7 @@ from numba import njit
 
 from ..errors import InputError
 from ..formatting import fmt_point
+from .geo_obstacles import GEO_TYPES, GeoContext, geo_obstacle_from_spec
 from .grid import VoxelGrid
 
 #: Latitude-longitude segments of sphere/ellipsoid meshes (vertices = (U + 1) * (V + 1)).
@@ -337,24 +338,55 @@ class Ellipsoid:
 OBSTACLE_TYPES: dict[str, Any] = {c.kind: c for c in (Sphere, Box, Cylinder, Ellipsoid)}
 
 
-def obstacle_from_spec(spec: Any) -> Obstacle:
+def obstacle_from_spec(spec: Any, context: GeoContext | None = None, fld: str = "world.obstacles") -> Obstacle:
     """The primitive of one scenario obstacle entry (a pydantic spec or a mapping with ``type``).
 
     Parameters
     ----------
     spec : ObstacleSpec or mapping
-        ``type`` is one of ``sphere``, ``box``, ``cylinder``, ``ellipsoid``; the other
-        keys are that type's (metres).
+        ``type`` is one of ``sphere``, ``box``, ``cylinder``, ``ellipsoid`` (metres) or a
+        geographic one, ``polygon``, ``circle``, ``hazard`` (:mod:`ftastar.world.geo_spec`).
+    context : GeoContext, optional
+        The frame, grid and data directory the geographic types are converted with.
+    fld : str
+        The field named in errors.
 
     Returns
     -------
     Obstacle
     """
     kind = _field(spec, "type")
+    if kind in GEO_TYPES:
+        return geo_obstacle_from_spec(spec, context, fld)
     cls = OBSTACLE_TYPES.get(kind)
     if cls is None:
-        raise InputError("world.obstacles", f"unknown obstacle type {kind!r}; allowed: {', '.join(OBSTACLE_TYPES)}")
+        raise InputError(fld, f"unknown obstacle type {kind!r}; allowed: {', '.join((*OBSTACLE_TYPES, *GEO_TYPES))}")
     return cls.from_spec(spec)
+
+
+def obstacles_from_specs(specs: Iterable[Any], grid: VoxelGrid | None = None, terrain: Any = None,
+                         base_dir: str | None = None, scenario: Any = None) -> list[Obstacle]:
+    """Every obstacle of a world's ``obstacles`` list, the geographic entries in the world's local frame.
+
+    Parameters
+    ----------
+    specs : iterable of obstacle specs
+    grid : VoxelGrid, optional
+        The grid of the world being built (the whole water column of a depth-less polygon).
+    terrain : Terrain, optional
+        Its terrain (a geographic terrain fixes the frame).
+    base_dir : str, optional
+        Directory relative GeoJSON paths are resolved against (the scenario's).
+    scenario : Scenario, optional
+        Its ``datum`` gives the frame of a world without a geographic terrain.
+    """
+    out: list[Obstacle] = []
+    ctx: GeoContext | None = None
+    for i, s in enumerate(specs):
+        if _field(s, "type") in GEO_TYPES and ctx is None:
+            ctx = GeoContext.of(grid, terrain, base_dir, scenario)
+        out.append(obstacle_from_spec(s, ctx, f"world.obstacles[{i}]"))
+    return out
 
 
 def signed_distance_points(obstacles: Iterable[Obstacle], points_m) -> np.ndarray:

@@ -23,6 +23,7 @@ from ..errors import InputError
 from ..formatting import clip_message
 from ..schema_checks import positive_sizes
 from ..yaml_io import load_yaml_file
+from .geo_spec import GEO_TYPES, CircleSpec, HazardSpec, PolygonSpec
 
 Vec3 = tuple[float, float, float]
 Vec2 = tuple[float, float]
@@ -93,7 +94,8 @@ class EllipsoidSpec(_Strict):
         return v
 
 
-ObstacleSpec = Annotated[SphereSpec | BoxSpec | CylinderSpec | EllipsoidSpec, Field(discriminator="type")]
+ObstacleSpec = Annotated[SphereSpec | BoxSpec | CylinderSpec | EllipsoidSpec | PolygonSpec | CircleSpec | HazardSpec,
+                         Field(discriminator="type")]
 
 
 class TerrainSpec(_Strict):
@@ -251,7 +253,7 @@ def _loc(loc: tuple) -> str:
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in ("sphere", "box", "cylinder", "ellipsoid", "float", "tuple[float, float, float]"):
+        elif part in ("sphere", "box", "cylinder", "ellipsoid", "float", "tuple[float, float, float]", *GEO_TYPES):
             continue  # discriminator / union branch names are noise
         elif currents and part in BRANCH_NAMES:
             continue
@@ -271,9 +273,10 @@ def _format_validation(err: ValidationError) -> InputError:
     elif e["type"] == "union_tag_not_found" and field.startswith("currents"):
         msg = f"missing 'type' ({', '.join(CURRENT_TYPES)})"
     elif e["type"] == "union_tag_invalid":
-        msg = f"unknown obstacle type {e.get('input', {}).get('type')!r}; allowed: sphere, box, cylinder, ellipsoid"
+        msg = (f"unknown obstacle type {e.get('input', {}).get('type')!r}; allowed: sphere, box, cylinder, ellipsoid, "
+               + ", ".join(GEO_TYPES))
     elif e["type"] == "union_tag_not_found":
-        msg = "missing 'type' (sphere, box, cylinder or ellipsoid)"
+        msg = "missing 'type' (sphere, box, cylinder, ellipsoid, " + ", ".join(GEO_TYPES) + ")"
     elif e["type"] == "missing":
         msg = "required key is missing"
     if "input" in e and e["type"] not in ("extra_forbidden", "missing", "union_tag_invalid") and not isinstance(e["input"], dict):

@@ -22,7 +22,7 @@ from ..errors import InputError
 from ..formatting import fmt_point
 from .grid import VoxelGrid, check_memory, check_memory_bytes
 from .movingai import VoxelMap, read_3dmap
-from .obstacles import obstacle_from_spec, rasterize, signed_distance_points
+from .obstacles import obstacle_from_spec, obstacles_from_specs, rasterize, signed_distance_points
 from .scenario import WorldSpec
 from .store import BLOCK_EDGE, INDEX_BYTES_PER_BLOCK, block_counts, build_block_occupancy, dense_from_blocks, stored_bytes
 from .validity import Occupancy, make_occupancy, occupancy_box, points_free, segment_free, segments_free
@@ -333,6 +333,7 @@ def build_world(
     base_dir: str | None = None,
     with_field: bool = True,
     storage: str = "auto",
+    scenario: Any = None,
 ) -> World:
     """Build a :class:`World` from a world spec.
 
@@ -353,6 +354,8 @@ def build_world(
         obstacle and seabed surfaces; ``dense``: padded arrays over the whole volume
         (the one-block layout; the oracle the tests compare the store with).
         ``auto``: dense for voxel maps (already dense data), sparse otherwise.
+    scenario : Scenario, optional
+        The scenario (its ``datum`` places geographic obstacles in a world without a geographic terrain).
     """
     if storage not in STORAGES:
         raise InputError("world.storage", f"must be one of {', '.join(STORAGES)}; got {storage!r}")
@@ -388,7 +391,7 @@ def build_world(
                            f"({n_blocks:.3g} blocks of {BLOCK_EDGE}^3)")
     timings["load_s"] = time.perf_counter() - t0
 
-    obstacles = [obstacle_from_spec(o) for o in spec.obstacles]
+    obstacles = obstacles_from_specs(spec.obstacles, grid, terrain, base_dir, scenario)
     infl = inflation_radius(vehicle_radius_m, safety_margin_m, grid, conservative)
     t_clear = float(vehicle_radius_m) + float(safety_margin_m)
     if dense:
