@@ -16,11 +16,11 @@ from types import ModuleType
 
 from .. import __version__
 from ..errors import EXIT_INPUT, EXIT_INTERRUPTED, EXIT_OK, InputError, Interrupted
-from . import compare, generate, plan, results, scenarios, sweep, track, voxelbench
+from . import compare, generate, mission, plan, results, scenarios, sweep, track, voxelbench
 from .common import Parser, ignore_further_signals, install_signal_handlers
 
 #: the commands, in the order ``ftastar --help`` lists them; each has ``add_parser(sub)`` and ``run(args)``
-COMMANDS: tuple[ModuleType, ...] = (scenarios, plan, voxelbench, track, generate, sweep, results, compare)
+COMMANDS: tuple[ModuleType, ...] = (scenarios, plan, voxelbench, track, generate, sweep, results, compare, mission)
 
 
 def build_parser() -> argparse.ArgumentParser:

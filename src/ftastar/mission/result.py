@@ -103,6 +103,38 @@ class MissionResult:
             return np.zeros(len(self.samples)), np.zeros(len(self.samples))
         return headings_and_pitch(self.samples)
 
+    def export_track(self) -> Any:
+        """The whole mission as one multi-leg :class:`ftastar.export.ExportTrack` (a leg per row)."""
+        from ..export import ExportTrack
+
+        h, p = self.headings()
+        return ExportTrack(self.samples.copy(), self.t_s.copy(), self.speed_m_s.copy(), h, p, self.leg_index.copy(),
+                           self.waypoint.copy(), [leg.name for leg in self.legs], f"{self.name} mission plan", self.frame,
+                           "plan")
+
+    def flight_track(self, flight: Any) -> Any:
+        """A flight of the mission's path as a multi-leg ExportTrack: each sample gets the leg of the nearest plan sample.
+
+        The nearest plan sample is searched forward only (a path that crosses itself keeps its leg order).
+        """
+        from ..export import track_of_flight
+        from ..planners import PlanResult
+
+        res = PlanResult("mission", "found", waypoints=self.samples[self.waypoint], samples=self.samples)
+        tr = track_of_flight(self.setup, res, flight)
+        legs = np.empty(len(tr.xyz), np.int64)
+        j = 0
+        S = self.samples
+        window = 400
+        for i, q in enumerate(tr.xyz):
+            hi = min(len(S), j + window)
+            j = j + int(np.argmin(np.linalg.norm(S[j:hi] - q, axis=1)))
+            legs[i] = self.leg_index[j]
+        tr.leg = legs
+        tr.leg_names = [leg.name for leg in self.legs]
+        tr.name = f"{self.name} mission flight"
+        return tr
+
     def to_json(self, with_samples: bool = True) -> dict:
         """The JSON object of ``ftastar mission --json`` (and ``mission.json``)."""
         out: dict[str, Any] = {
