@@ -251,7 +251,7 @@ class _Planner:
             if np.linalg.norm(ln.end[:2] - here) < np.linalg.norm(ln.start[:2] - here):
                 ln = ln.reversed()
             P = self._line_points(ln, z_of)
-            runs = self._free_runs(P)
+            runs = self._free_runs(P, margin_m=rho)
             blocked = float(polyline_length(P) - sum(polyline_length(r) for r in runs))
             if (blocked > 1e-6 and leg.blocked == "skip") or not runs:
                 details["skipped_lines"].append(ln.index)
@@ -317,27 +317,39 @@ class _Planner:
         xy = np.vstack(parts)
         return np.column_stack([xy, z_of(xy)])
 
-    def _free_runs(self, P: np.ndarray, min_len_m: float = 1.0) -> list[np.ndarray]:
-        """The stretches of a sampled line whose samples and segments are free (each at least ``min_len_m``)."""
-        ok = self.world.is_free(P)
-        if len(P) > 1:
-            from ..world.validity import segments_free
+    def _free_runs(self, P: np.ndarray, margin_m: float = 0.0, min_len_m: float = 1.0) -> list[np.ndarray]:
+        """The stretches of a sampled line whose samples and segments are free.
 
-            seg = np.asarray(segments_free(self.world.occupancy, np.ascontiguousarray(P[:-1]),
-                                           np.ascontiguousarray(P[1:])), bool)
-        else:
-            seg = np.zeros(0, bool)
-        runs, cur = [], [0] if ok[0] else []
+        A stretch next to a blocked part is shortened by ``margin_m`` on that side (room to
+        turn away before it and back after it); stretches shorter than ``min_len_m`` are dropped.
+        """
+        from ..world.validity import segments_free
+
+        ok = self.world.is_free(P)
+        seg = np.asarray(segments_free(self.world.occupancy, np.ascontiguousarray(P[:-1]), np.ascontiguousarray(P[1:])),
+                         bool) if len(P) > 1 else np.zeros(0, bool)
+        spans, cur = [], [0] if ok[0] else []
         for j in range(1, len(P)):
             if cur and seg[j - 1] and ok[j]:
                 cur.append(j)
                 continue
             if len(cur) > 1:
-                runs.append(P[cur[0]:cur[-1] + 1])
+                spans.append((cur[0], cur[-1]))
             cur = [j] if ok[j] else []
         if len(cur) > 1:
-            runs.append(P[cur[0]:cur[-1] + 1])
-        return [r for r in runs if polyline_length(r) >= min_len_m]
+            spans.append((cur[0], cur[-1]))
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(P, axis=0), axis=1))])
+        runs = []
+        for a, b in spans:
+            lo = s[a] + (margin_m if a > 0 else 0.0)
+            hi = s[b] - (margin_m if b < len(P) - 1 else 0.0)
+            if hi - lo < min_len_m:
+                continue
+            keep = (s > lo) & (s < hi)
+            ends = [np.array([np.interp(lo, s, P[:, k]) for k in range(3)]),
+                    np.array([np.interp(hi, s, P[:, k]) for k in range(3)])]
+            runs.append(np.vstack([ends[0], P[keep], ends[1]]))
+        return runs
 
     # ---------------------------------------------------------------- result
     def result(self, t_plan: float) -> MissionResult:

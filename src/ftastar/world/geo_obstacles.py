@@ -428,7 +428,7 @@ def read_geojson_polygons(path: str | Path, where: dict | None = None, fld: str 
         except (ValueError, TypeError, AttributeError, IndexError, KeyError) as err:
             raise InputError(fld, f"{str(p)!r} feature {i}: unreadable {kind}: {clip_message(str(err), 120)}") from None
         if geom.is_empty or not geom.is_valid:
-            why = "is empty" if geom.is_empty else shapely.validation.explain_validity(geom)
+            why = "is empty" if geom.is_empty else shapely.is_valid_reason(geom)
             raise InputError(fld, f"{str(p)!r} feature {i} is not a valid polygon: {why}")
         polys += list(getattr(geom, "geoms", [geom]))
     if not polys:

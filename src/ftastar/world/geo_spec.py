@@ -69,7 +69,7 @@ def polygon_problem(ring_xy: list[tuple[float, float]]) -> str | None:
 
     poly = shapely.Polygon(ring_xy)
     if not poly.is_valid:
-        why = shapely.validation.explain_validity(poly)
+        why = shapely.is_valid_reason(poly)
         if why.startswith("Self-intersection"):
             return f"self-intersects ({why}); list the vertices in order around the boundary"
         return f"is not a valid polygon: {why}"
