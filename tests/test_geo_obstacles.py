@@ -121,7 +121,7 @@ def test_self_intersecting_polygon_is_refused_naming_the_field():
         scenario_from_dict({"name": "x", "world": {"size": [10, 10, 10], "obstacles": [
             {"type": "polygon", "latlon": [[42, -70], [42.001, -69.999], [42, -69.999], [42.001, -70]]}]},
             "start": [1, 1, 1], "goal": [2, 2, 2]})
-    assert e.value.field == "world.obstacles[0]" and "self-intersects" in e.value.problem
+    assert e.value.field == "world.obstacles[0].latlon" and "self-intersects" in e.value.problem
 
 
 def test_latlon_without_a_frame_is_refused():

@@ -137,6 +137,21 @@ class SurveyLeg(_Speed):
             _finite(v)
         return v
 
+    @field_validator("polygon_latlon", "polygon_xy")
+    @classmethod
+    def _poly(cls, v, info):
+        if v is None:
+            return v
+        for p in v:
+            _finite(p)
+        if len(v) < 3:
+            raise ValueError(f"a polygon needs at least 3 vertices (got {len(v)})")
+        pts = [(b, a) for a, b in v] if info.field_name == "polygon_latlon" else list(v)
+        why = polygon_problem(pts)
+        if why is not None:
+            raise ValueError(f"the survey polygon {why}")
+        return v
+
     @model_validator(mode="after")
     def _check(self):
         polys = [k for k in ("polygon_latlon", "polygon_xy") if getattr(self, k) is not None]
@@ -144,16 +159,6 @@ class SurveyLeg(_Speed):
             raise ValueError("give exactly one of 'polygon_latlon' ([[lat, lon], ...]) or 'polygon_xy' ([[x, y], ...] m)")
         if (self.depth_m is None) == (self.altitude_m is None):
             raise ValueError("give exactly one of 'depth_m' (below the surface) or 'altitude_m' (above the seabed)")
-        ring = self.polygon_latlon if self.polygon_latlon is not None else self.polygon_xy
-        assert ring is not None
-        for p in ring:
-            _finite(p)
-        if len(ring) < 3:
-            raise ValueError(f"a polygon needs at least 3 vertices (got {len(ring)})")
-        pts = [(b, a) for a, b in ring] if self.polygon_latlon is not None else list(ring)
-        why = polygon_problem(pts)
-        if why is not None:
-            raise ValueError(f"the survey polygon {why}")
         return self
 
 

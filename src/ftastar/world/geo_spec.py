@@ -78,6 +78,15 @@ def polygon_problem(ring_xy: list[tuple[float, float]]) -> str | None:
     return None
 
 
+def _check_ring(v, planar):
+    if len(planar) < 3:
+        raise ValueError(f"a polygon needs at least 3 vertices (got {len(planar)})")
+    why = polygon_problem(planar)
+    if why is not None:
+        raise ValueError(f"the polygon {why}")
+    return v
+
+
 class PolygonSpec(_Strict):
     """A vertical prism over a polygon (inline lat/lon, local x/y, or a GeoJSON file)."""
 
@@ -98,7 +107,7 @@ class PolygonSpec(_Strict):
         for lat, lon in v:
             _check_finite((lat, lon))
             _check_lat_lon(lat, lon)
-        return v
+        return _check_ring(v, [(b, a) for a, b in v])
 
     @field_validator("xy")
     @classmethod
@@ -106,6 +115,7 @@ class PolygonSpec(_Strict):
         if v is not None:
             for p in v:
                 _check_finite(p)
+            _check_ring(v, list(v))
         return v
 
     @field_validator("depth")
@@ -131,14 +141,6 @@ class PolygonSpec(_Strict):
             raise ValueError("give 'depth' (metres below the surface) or 'z' (local elevation), not both")
         if self.where is not None and self.geojson is None:
             raise ValueError("'where' filters GeoJSON features; it needs 'geojson'")
-        ring = self.latlon if self.latlon is not None else self.xy
-        if ring is not None:
-            if len(ring) < 3:
-                raise ValueError(f"a polygon needs at least 3 vertices (got {len(ring)})")
-            pts = [(b, a) for a, b in ring] if self.latlon is not None else list(ring)
-            why = polygon_problem(pts)
-            if why is not None:
-                raise ValueError(f"the polygon {why}")
         return self
 
 
