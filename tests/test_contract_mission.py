@@ -7,6 +7,7 @@ import json
 import numpy as np
 import pytest
 import yaml
+
 from contract import assert_contract, run_cli
 
 LAT0, LON0 = 42.0, -70.0

@@ -239,7 +239,7 @@ class _Planner:
         if len(lines) > 1 and (np.linalg.norm(lines[-1].start[:2] - self.pos[:2]) <
                                np.linalg.norm(lines[0].start[:2] - self.pos[:2])):
             lines = lines[::-1]
-        details = {"line_bearing_deg": bearing_of_angle_deg(theta) % 180.0, "lines": len(lines),
+        details: dict[str, Any] = {"line_bearing_deg": bearing_of_angle_deg(theta) % 180.0, "lines": len(lines),
                    "line_spacing_m": float(leg.line_spacing_m), "turn": leg.turn, "turn_radius_m": rho,
                    "coverage": coverage_fraction(poly, lines, float(leg.line_spacing_m)),
                    "line_order": [ln.index for ln in lines], "skipped_lines": [], "detours": 0, "planned_turns": 0,
@@ -304,6 +304,7 @@ class _Planner:
         terrain = self.world.terrain
         if terrain is None:
             raise InputError(f"{fld}.altitude_m", "needs a seabed: the world has no terrain; give depth_m instead")
+        assert leg.altitude_m is not None  # depth_m or altitude_m, checked by the schema
         alt = float(leg.altitude_m)
         return lambda xy: np.asarray(terrain.bathy.reference(xy[:, 0], xy[:, 1]), np.float64) + alt
 
@@ -354,7 +355,11 @@ class _Planner:
     # ---------------------------------------------------------------- result
     def result(self, t_plan: float) -> MissionResult:
         clearance = self.world.clearance
-        S, leg_i, wp, spd, t = [], [], [], [], []
+        S: list[np.ndarray] = []
+        leg_i: list[np.ndarray] = []
+        wp: list[np.ndarray] = []
+        spd: list[np.ndarray] = []
+        t: list[np.ndarray] = []
         t_now = 0.0
         power = self.ms.setup.vehicle.power_w
         for row in self.rows:

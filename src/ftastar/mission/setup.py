@@ -122,9 +122,9 @@ def prepare_mission(m: MissionSpec, seed: int = 0, max_memory_bytes: int | str |
             if zd.get("geojson") and not Path(zd["geojson"]).is_absolute():
                 zd["geojson"] = str(base / zd["geojson"])
             extra.append(zd)
-        world = dict(d["world"])
-        world["obstacles"] = list(world.get("obstacles") or []) + extra
-        d["world"] = world
+        wd = dict(d["world"])
+        wd["obstacles"] = list(wd.get("obstacles") or []) + extra
+        d["world"] = wd
     n_scenario_obstacles = len(d["world"].get("obstacles") or []) - len(m.no_go)
     try:
         sc = scenario_from_dict(d, source)

@@ -179,7 +179,7 @@ class PolygonPrism:
 
     def signed_distance(self, x, y, z):
         X, Y, Z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(y, np.float64), np.asarray(z, np.float64))
-        ax, ay, bx, by = self._edges  # type: ignore[attr-defined]
+        ax, ay, bx, by = self._edges
         d2 = _polygon_sd2(np.ascontiguousarray(X).ravel(), np.ascontiguousarray(Y).ravel(), ax, ay, bx, by)
         return _band_distance(d2.reshape(X.shape), Z, self.z_min, self.z_max)
 
