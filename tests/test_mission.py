@@ -126,3 +126,24 @@ def test_a_point_in_an_obstacle_and_a_fast_leg_are_refused_before_planning():
     with pytest.raises(InputError) as e:
         plan_mission(mission_from_dict({**base, "legs": [{"type": "goto", "point": [35, 35, 10], "speed_m_s": 9}]}))
     assert e.value.field == "legs[0].speed_m_s"
+
+
+@pytest.mark.parametrize("joins", [True, False])
+def test_heading_joins_make_grid_planner_transits_leave_along_the_heading(joins):
+    """The improved FT-A*'s smoothing ignores start headings here: the mission's Dubins join supplies it."""
+    m = mission_from_dict({
+        "name": "join", "world": {"size": [90, 80, 20], "origin": [0, 0, -20]}, "heading_joins": joins,
+        "start": {"point": [10, 20, -10], "bearing_deg": 90},
+        "legs": [{"type": "goto", "point": [60, 20, -10]}, {"type": "goto", "point": [45, 60, -10]}]})
+    r = plan_mission(m)
+    assert r.found
+    jump = r.legs[1].heading_jump_deg
+    if joins:
+        assert jump < 1.0 and "start_joined_m" in r.legs[1].details
+        k = int(np.argmax(r.leg_index == 1))
+        d0, d1 = r.samples[k - 1] - r.samples[k - 2], r.samples[k] - r.samples[k - 1]
+        turn = math.degrees(abs(math.remainder(math.atan2(d1[1], d1[0]) - math.atan2(d0[1], d0[0]), 2 * math.pi)))
+        assert turn < 4.0  # chords of 0.5 m on a radius >= 8 m turn by < 4 deg
+        assert r.setup.world.polyline_free(r.samples)
+    else:
+        assert jump > 30.0  # the planner's own path turns on the spot

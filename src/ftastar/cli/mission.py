@@ -88,12 +88,10 @@ def run(args: argparse.Namespace) -> int:
         out = output_dir(args.out, "--out")
         wrote.append(write_text(out / "mission.json", json.dumps(result.to_json() | {"flight": obj.get("flight")},
                                                                  indent=1, allow_nan=False), "--out"))
-        from ..viz.scene import plot_scene
+        from ..viz.mission_plot import plot_mission
 
         with atomic_path(out / "mission.png", "--out") as tmp:
-            plot_scene(ms.world, {result.planner: result.samples}, ms.start_m,
-                       result.samples[-1] if len(result.samples) else None, title=f"mission {result.name}",
-                       out_path=tmp)
+            plot_mission(result, tmp, flight=flight)
         wrote.append(out / "mission.png")
     if exports and len(result.samples):
         wrote += [Path(p) for p in write_exports(exports, result.export_track())]

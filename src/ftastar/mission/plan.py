@@ -22,6 +22,7 @@ import numpy as np
 from ..errors import InputError
 from ..path.polyline import headings_and_pitch, polyline_length, resample_polyline
 from ..planners import make_planner
+from .joins import heading_join
 from .result import LegResult, MissionResult
 from .schema import GotoLeg, LoiterLeg, MissionSpec, SurfaceLeg, SurveyLeg
 from .setup import MissionSetup, prepare_mission
@@ -64,6 +65,8 @@ class _Planner:
         self.pos = ms.start_m.copy()
         self.heading: float | None = ms.start_heading_rad
         self.rows: list[_Row] = []
+        #: make planned transits tangent to the headings they leave from / arrive with (mission.joins)
+        self.joins = bool(ms.mission.heading_joins)
 
     # ---------------------------------------------------------------- pieces
     def new_row(self, name: str, kind: str, speed: float) -> _Row:
@@ -108,13 +111,27 @@ class _Planner:
                                f"{res.status} {res.message}").strip()
             return False
         S = np.asarray(res.samples)
+        H = res.headings_rad if res.headings_rad is not None else headings_and_pitch(S)[0]
+        end_heading = float(H[-1]) if len(H) else self.heading
+        if self.joins and len(S) >= 3:
+            S, info = heading_join(self.world, S, H, self.heading, goal_heading, self.limits.turning_radius_m,
+                                   self.limits.max_pitch_rad)
+            for k, v in info.items():
+                row.leg.details.setdefault(k, []).append(v)
+            if "end_joined_m" in info and goal_heading is not None:
+                end_heading = goal_heading
+            if info:
+                H = headings_and_pitch(S)[0]
+                if "start_joined_m" in info and self.heading is not None:
+                    H[0] = self.heading
         if self.heading is not None and len(S) >= 2:
-            # the planner's own tangent at the first sample (a chord's heading differs by half its turn)
-            h = res.headings_rad if res.headings_rad is not None else headings_and_pitch(S)[0]
-            jump = abs(math.degrees(math.remainder(float(h[0]) - self.heading, 2 * math.pi)))
+            # the path's tangent at its first sample (the planner's, or the join's: the start heading itself)
+            jump = abs(math.degrees(math.remainder(float(H[0]) - self.heading, 2 * math.pi)))
             prev = row.leg.heading_jump_deg
             row.leg.heading_jump_deg = jump if prev is None else max(prev, jump)
-        self.add(row, S, speed, res.headings_rad)
+        H = np.asarray(H, np.float64).copy()
+        H[-1] = end_heading if end_heading is not None else H[-1]
+        self.add(row, S, speed, H)
         return True
 
     # ---------------------------------------------------------------- legs
@@ -239,7 +256,8 @@ class _Planner:
         if len(lines) > 1 and (np.linalg.norm(lines[-1].start[:2] - self.pos[:2]) <
                                np.linalg.norm(lines[0].start[:2] - self.pos[:2])):
             lines = lines[::-1]
-        details: dict[str, Any] = {"line_bearing_deg": bearing_of_angle_deg(theta) % 180.0, "lines": len(lines),
+        details: dict[str, Any] = {"polygon_xy": np.asarray(poly.exterior.coords)[:-1].tolist(),
+                                   "line_bearing_deg": bearing_of_angle_deg(theta) % 180.0, "lines": len(lines),
                    "line_spacing_m": float(leg.line_spacing_m), "turn": leg.turn, "turn_radius_m": rho,
                    "coverage": coverage_fraction(poly, lines, float(leg.line_spacing_m)),
                    "line_order": [ln.index for ln in lines], "skipped_lines": [], "detours": 0, "planned_turns": 0,

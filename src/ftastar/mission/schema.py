@@ -206,6 +206,9 @@ class MissionSpec(_Strict):
     planner: str | dict[str, Any] = DEFAULT_PLANNER
     start: StartSpec
     legs: list[LegSpec] = Field(min_length=1)
+    #: replace a planned transit's head (and tail, into a survey line) by Dubins joins tangent to the
+    #: vehicle's heading where they are free (mission.joins); false: the planner's path as it is
+    heading_joins: bool = True
     #: geographic no-go zones added to the world's obstacles (polygon, circle, hazard)
     no_go: list[NoGoSpec] = Field(default_factory=list)
     source_path: str | None = Field(default=None, exclude=True)
