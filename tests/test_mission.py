@@ -99,6 +99,7 @@ def test_export_track_is_multi_leg(survey_mission):
 def test_transits_start_along_the_previous_heading_when_the_planner_honours_it():
     m = mission_from_dict({
         "name": "heading", "world": {"size": [90, 80, 20], "origin": [0, 0, -20]}, "planner": "hybrid-ft-astar",
+        "heading_joins": False,  # the planner's own start headings, no Dubins joins
         "start": {"point": [10, 20, -10], "bearing_deg": 90},
         "legs": [{"type": "goto", "point": [60, 20, -10]}, {"type": "goto", "point": [45, 60, -10]}]})
     r = plan_mission(m)
@@ -147,3 +148,22 @@ def test_heading_joins_make_grid_planner_transits_leave_along_the_heading(joins)
         assert r.setup.world.polyline_free(r.samples)
     else:
         assert jump > 30.0  # the planner's own path turns on the spot
+
+
+def test_estimates_in_a_current_come_from_the_piecewise_evaluator(tmp_path):
+    import yaml
+
+    sc = {"name": "flow", "world": {"size": [80, 40, 20]}, "start": [5, 20, 10], "goal": [75, 20, 10],
+          "currents": {"type": "uniform", "velocity": [0.5, 0.0, 0.0]}}
+    (tmp_path / "flow.yaml").write_text(yaml.safe_dump(sc))
+    legs = [{"type": "goto", "point": [75, 20, 10], "speed_m_s": 1.0}, {"type": "goto", "point": [5, 20, 10],
+                                                                         "speed_m_s": 1.0}]
+    r = plan_mission(mission_from_dict({"name": "f", "scenario": "flow.yaml", "start": {"point": [5, 20, 10]},
+                                        "legs": legs}, str(tmp_path / "m.yaml")))
+    down, up = r.legs
+    # with the current: ground speed 1.5 m/s; against it: 0.5 m/s (a straight transit in open water)
+    assert down.time_s == pytest.approx(down.length_m / 1.5, rel=0.02)
+    assert up.time_s == pytest.approx(up.length_m / 0.5, rel=0.02)
+    power = float(r.setup.vehicle.power_w(1.0))
+    assert up.energy_j == pytest.approx(power * up.time_s, rel=1e-6)
+    assert r.t_s[-1] == pytest.approx(down.time_s + up.time_s)

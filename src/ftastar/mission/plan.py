@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from ..currents.travel import SpeedPlan, path_travel
 from ..errors import InputError
 from ..path.polyline import headings_and_pitch, polyline_length, resample_polyline
 from ..planners import make_planner
@@ -380,6 +381,7 @@ class _Planner:
         t: list[np.ndarray] = []
         t_now = 0.0
         power = self.ms.setup.vehicle.power_w
+        current = self.ms.setup.current
         for row in self.rows:
             L, T = 0.0, 0.0
             mins = []
@@ -394,8 +396,19 @@ class _Planner:
                     continue
                 d = np.linalg.norm(np.diff(np.vstack([prev, P]), axis=0), axis=1)
                 dt = d / pc.speed_m_s if pc.speed_m_s > 0 else np.zeros_like(d)
+                e_piece = float(power(pc.speed_m_s)) * float(dt.sum())
+                if current is not None and pc.speed_m_s > 0 and len(P) >= 1 and d.sum() > 0:
+                    # in a current: the same through-water speed, time and energy from the piecewise evaluator
+                    est = path_travel(np.vstack([prev, P]), current, SpeedPlan([pc.speed_m_s], [power(pc.speed_m_s)]),
+                                      t0_s=t_now)
+                    if est.feasible and est.segment_time_s is not None and len(est.segment_time_s) == len(dt):
+                        dt = np.asarray(est.segment_time_s, np.float64)
+                        e_piece = float(est.energy_j)
+                    else:
+                        row.leg.details["current_infeasible"] = True
                 if pc.hold_s:
                     dt[-1] += pc.hold_s
+                    e_piece += float(power(0.0)) * pc.hold_s
                 tt = t_now + np.cumsum(dt)
                 t_now = float(tt[-1])
                 L += float(d.sum())
@@ -410,8 +423,7 @@ class _Planner:
                 wp.append(flags)
                 spd.append(np.full(len(P), pc.speed_m_s))
                 t.append(tt)
-                row.leg.energy_j += float(power(pc.speed_m_s) * float(dt.sum())) if pc.speed_m_s > 0 else \
-                    float(power(0.0) * float(dt.sum()))
+                row.leg.energy_j += e_piece
             row.leg.length_m, row.leg.time_s = L, T
             if mins:
                 row.leg.min_clearance_m = min(mins)

@@ -33,8 +33,9 @@ class LegResult:
     status : str
         ``ok``; ``partial`` (a survey that skipped blocked lines or parts); ``no_path``.
     length_m, time_s, energy_j : float
-        Along the path; time at ``speed_m_s`` (plus any hold); energy = the vehicle's
-        electrical power at that speed (``AUV4DOF.power_w``, still water) times the time.
+        Along the path; time at the through-water ``speed_m_s`` (plus any hold; in a current from
+        ``path_travel``); energy = the vehicle's electrical power at that speed (``AUV4DOF.power_w``)
+        times the time.
     min_clearance_m : float
         Smallest distance of the leg's samples to an obstacle or the seabed (nan without samples).
     heading_jump_deg : float or None
