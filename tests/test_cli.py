@@ -111,7 +111,8 @@ def test_every_command_has_quiet_and_seed_is_bounded():
     from ftastar.cli.main import COMMANDS, build_parser
 
     p = build_parser()
-    positionals = {"voxelbench": ["m.3dmap", "m.3dscen"], "sweep": ["spec.yaml"], "results": ["r.sqlite"]}
+    positionals = {"voxelbench": ["m.3dmap", "m.3dscen"], "sweep": ["spec.yaml"], "results": ["r.sqlite"],
+                   "mission": ["m.yaml"]}
     for module in COMMANDS:
         assert p.parse_args([module.NAME, *positionals.get(module.NAME, []), "--quiet"]).quiet is True, module.NAME
     assert p.parse_args(["plan", "--seed", str(2**32 - 1)]).seed == 2**32 - 1
