@@ -9,8 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 import shapely
-from contract import run_cli
 from pyproj import Transformer
+
+from contract import run_cli
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "missions"
 

@@ -399,7 +399,8 @@ class _Planner:
                 e_piece = float(power(pc.speed_m_s)) * float(dt.sum())
                 if current is not None and pc.speed_m_s > 0 and len(P) >= 1 and d.sum() > 0:
                     # in a current: the same through-water speed, time and energy from the piecewise evaluator
-                    est = path_travel(np.vstack([prev, P]), current, SpeedPlan([pc.speed_m_s], [power(pc.speed_m_s)]),
+                    sp = SpeedPlan(np.array([pc.speed_m_s]), np.atleast_1d(np.asarray(power(pc.speed_m_s), float)))
+                    est = path_travel(np.vstack([prev, P]), current, sp,
                                       t0_s=t_now)
                     if est.feasible and est.segment_time_s is not None and len(est.segment_time_s) == len(dt):
                         dt = np.asarray(est.segment_time_s, np.float64)
