@@ -1,0 +1,247 @@
+"""The sensed-voxel obstacle: the union of a log-odds map's occupied voxels as cubes, with an exact signed distance.
+
+:class:`SensedVoxels` implements the :class:`~ftastar.world.obstacles.Obstacle`
+protocol, so it goes where a world's obstacles go (``world.obstacles.append``):
+the block store rasterizes it and the safety field reads its distances through
+``aabb()`` and ``signed_distance`` like any primitive.
+
+The distance outside is exact: the distance from a point to a cube (box) is at
+least the distance to the cube's centre less the half-diagonal, and at most the
+distance to the centre.  So with ``best`` the least box distance among some
+cubes whose centres are the point's nearest, every cube nearer than ``best``
+has its centre within ``best + half-diagonal``: the k nearest centres (k = 8,
+then 64, from a ``scipy.spatial.cKDTree``) settle a point when the k-th centre
+is already farther than that; the rest get every cube whose centre lies within
+``best + half-diagonal`` (a ball query).  Inside a voxel of the set the value is
+minus the exact distance to the complement, computed the same way over the free
+face-neighbours of the set (the union's boundary is made of their faces).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..formatting import fmt_point
+from ..world.grid import VoxelGrid
+from ..world.obstacles import Mesh
+
+_FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
+#: Nearest centres examined per point before the exact fallback (each stage settles most points).
+K_STAGES = (8, 64)
+
+
+def _box_distance(P: np.ndarray, C: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """Distance from points ``P`` (..., 3) to boxes of half-extent ``h`` centred at ``C`` (..., 3)."""
+    q = np.maximum(np.abs(P - C) - h, 0.0)
+    return np.sqrt((q * q).sum(axis=-1))
+
+
+class _BoxSet:
+    """Exact distance from points to the union of equal axis-aligned boxes (centres in a k-d tree)."""
+
+    def __init__(self, centres: np.ndarray, half: np.ndarray):
+        self.centres = centres
+        self.half = half
+        self.half_diag = float(np.sqrt((half * half).sum()))
+        self.tree = cKDTree(centres) if len(centres) else None
+
+    def distance(self, P: np.ndarray) -> np.ndarray:
+        n = len(P)
+        K = len(self.centres)
+        if K == 0 or self.tree is None:
+            return np.full(n, np.inf)
+        best = np.full(n, np.inf)
+        todo = np.arange(n)
+        for k in K_STAGES:
+            k = min(k, K)
+            dist, idx = self.tree.query(P[todo], k=k)
+            dist = dist.reshape(len(todo), k)
+            idx = idx.reshape(len(todo), k)
+            b = _box_distance(P[todo, None, :], self.centres[idx], self.half).min(axis=1)
+            best[todo] = b
+            if k == K:
+                return best
+            open_ = dist[:, -1] - self.half_diag < b  # an unexamined cube might still be nearer
+            todo = todo[open_]
+            if len(todo) == 0:
+                return best
+        # the few left: every cube whose centre is within best + half-diagonal
+        lists = self.tree.query_ball_point(P[todo], best[todo] + self.half_diag * (1 + 1e-12) + 1e-12)
+        counts = np.fromiter((len(v) for v in lists), dtype=np.int64, count=len(lists))
+        flat = np.fromiter((j for v in lists for j in v), dtype=np.int64, count=int(counts.sum()))
+        owner = np.repeat(np.arange(len(todo)), counts)
+        d = _box_distance(P[todo][owner], self.centres[flat], self.half)
+        m = np.full(len(todo), np.inf)
+        np.minimum.at(m, owner, d)
+        best[todo] = np.minimum(best[todo], m)
+        return best
+
+
+class SensedVoxels:
+    """The union of sensed voxels as axis-aligned cubes of the grid's voxel size (an ``Obstacle``).
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+        The grid the voxel indices refer to.
+    voxels : array_like, int (K, 3)
+        Voxel indices inside the grid (duplicates are dropped); may be empty.
+
+    Notes
+    -----
+    ``signed_distance`` is exact outside (metres to the nearest cube) and minus the exact
+    distance to the union's boundary inside; ``inf`` everywhere for an empty set.
+    ``aabb()`` of an empty set is a zero-size box at the grid's origin.
+    """
+
+    kind = "sensed_voxels"
+
+    def __init__(self, grid: VoxelGrid, voxels):
+        v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
+        shape = np.asarray(grid.shape, dtype=np.int64)
+        if len(v) and (np.any(v < 0) or np.any(v >= shape)):
+            raise ValueError("sensed voxels must lie inside the grid")
+        self.grid = grid
+        self._ny, self._nz = int(shape[1]), int(shape[2])
+        self.keys = np.unique(self._key(v))
+        self.voxels = self._unkey(self.keys)
+        self._half = 0.5 * np.asarray(grid.resolution, dtype=np.float64)
+        self._solid = _BoxSet(self._centres(self.voxels), self._half)
+        self._shell: _BoxSet | None = None
+
+    @classmethod
+    def from_voxels(cls, grid: VoxelGrid, vox) -> SensedVoxels:
+        """The obstacle of voxel indices ``vox`` (K, 3), e.g. ``LogOddsMap.occupied_voxels()``.
+
+        Parameters
+        ----------
+        grid : VoxelGrid
+        vox : array_like, int (K, 3)
+        """
+        return cls(grid, vox)
+
+    # ------------------------------------------------------------------ helpers
+    def _key(self, v: np.ndarray) -> np.ndarray:
+        return (v[:, 0] * self._ny + v[:, 1]) * self._nz + v[:, 2]
+
+    def _unkey(self, k: np.ndarray) -> np.ndarray:
+        return np.stack([k // (self._ny * self._nz), (k // self._nz) % self._ny, k % self._nz], axis=-1).astype(np.int64)
+
+    def _centres(self, v: np.ndarray) -> np.ndarray:
+        return self.grid.origin + (v + 0.5) * self.grid.resolution
+
+    def contains_voxels(self, vox) -> np.ndarray:
+        """True where voxel rows (K, 3) belong to the set (False outside the grid)."""
+        v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+        ok = np.all((v >= 0) & (v < np.asarray(self.grid.shape)), axis=1)
+        out = np.zeros(len(v), dtype=bool)
+        if len(self.keys) and ok.any():
+            k = self._key(v[ok])
+            pos = np.minimum(np.searchsorted(self.keys, k), len(self.keys) - 1)
+            out[ok] = self.keys[pos] == k
+        return out
+
+    def _shell_set(self) -> _BoxSet:
+        """The free face-neighbours of the set (cubes; outside the grid included)."""
+        if self._shell is None:
+            nb = (self.voxels[:, None, :] + _FACES[None, :, :]).reshape(-1, 3)
+            nb = nb[~self.contains_voxels(nb)]
+            nb = np.unique(nb, axis=0)
+            self._shell = _BoxSet(self._centres(nb), self._half)
+        return self._shell
+
+    # ------------------------------------------------------------------ the Obstacle protocol
+    @property
+    def centre(self) -> np.ndarray:
+        """Centre of the bounding box, metres."""
+        lo, hi = self.aabb()
+        return 0.5 * (lo + hi)
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cubes' bounding box (outer faces), metres."""
+        g = self.grid
+        if len(self.voxels) == 0:
+            return g.origin.copy(), g.origin.copy()
+        return g.origin + self.voxels.min(axis=0) * g.resolution, g.origin + (self.voxels.max(axis=0) + 1) * g.resolution
+
+    def signed_distance(self, x, y, z) -> np.ndarray:
+        """Signed distance (metres) to the union of cubes; broadcasts over numpy arrays.
+
+        Parameters
+        ----------
+        x, y, z : array_like
+            Coordinates, metres (broadcast together, e.g. a block's 1-D axes).
+
+        Returns
+        -------
+        ndarray, float64, the broadcast shape
+            Exact distance outside, 0 on the surface, minus the exact depth inside.
+        """
+        X, Y, Z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
+        P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=-1)
+        d = self._solid.distance(P)
+        on = np.nonzero(d == 0.0)[0]
+        if len(on):
+            g = self.grid
+            vox = np.floor((P[on] - g.origin) / g.resolution).astype(np.int64)
+            inner = on[self.contains_voxels(vox)]
+            if len(inner):
+                d[inner] = -self._shell_set().distance(P[inner])
+        return d.reshape(X.shape)
+
+    def to_spec(self) -> dict[str, Any]:
+        """A plain description (``type: sensed_voxels``, grid origin and resolution, the voxel rows).
+
+        Not a scenario obstacle type: exports and reports read it; a scenario lists boxes.
+        """
+        g = self.grid
+        return {"type": self.kind, "origin": [float(v) for v in g.origin],
+                "resolution": [float(v) for v in g.resolution], "voxels": self.voxels.tolist()}
+
+    def mesh(self, segments: int | None = None) -> Mesh:
+        """The exposed faces of the cubes as triangles (``segments`` is ignored).
+
+        Returns
+        -------
+        vertices : ndarray, (4F, 3)
+        triangles : ndarray, int64 (2F, 3)
+        """
+        verts, tris = [], []
+        res = self.grid.resolution
+        n0 = 0
+        for f in _FACES:
+            exposed = self.voxels[~self.contains_voxels(self.voxels + f)]
+            if len(exposed) == 0:
+                continue
+            a = int(np.nonzero(f)[0][0])
+            b, c = [ax for ax in range(3) if ax != a]
+            base = self.grid.origin + exposed * res
+            base[:, a] += res[a] if f[a] > 0 else 0.0
+            corners = np.zeros((len(exposed), 4, 3))
+            for m, (u, v) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
+                corners[:, m] = base
+                corners[:, m, b] += u * res[b]
+                corners[:, m, c] += v * res[c]
+            idx = n0 + 4 * np.arange(len(exposed))[:, None]
+            tris.append(np.concatenate([idx + [0, 1, 2], idx + [0, 2, 3]]))
+            verts.append(corners.reshape(-1, 3))
+            n0 += 4 * len(exposed)
+        if not verts:
+            return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+        return np.concatenate(verts), np.concatenate(tris).astype(np.int64)
+
+    def describe(self) -> str:
+        """One line: how many voxels, their size and box, metres."""
+        lo, hi = self.aabb()
+        return (f"sensed voxels: {len(self.voxels)} of {fmt_point(self.grid.resolution)} m, "
+                f"box {fmt_point(lo)} .. {fmt_point(hi)} m")
+
+    def volume_m3(self) -> float:
+        """Volume, cubic metres (voxel count x voxel volume)."""
+        return float(len(self.voxels) * np.prod(self.grid.resolution))
+
+    def __len__(self) -> int:
+        return len(self.voxels)
