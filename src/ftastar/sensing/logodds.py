@@ -32,6 +32,8 @@ LOGODDS_BLOCK = 16
 _BV = LOGODDS_BLOCK**3
 #: Tolerance on the occupancy threshold (float32 sums of l_hit reach exact multiples).
 THRESHOLD_EPS = 1e-6
+#: An echo point is moved this fraction of half a voxel along its beam before its voxel is taken.
+HIT_NUDGE = 1e-6
 
 
 class MapDelta(NamedTuple):
@@ -213,7 +215,8 @@ class LogOddsMap:
         has_hit = np.isfinite(r)
         free_len = np.where(has_hit, np.maximum(np.where(has_hit, r, 0.0) - half, 0.0),
                             np.where(np.isnan(r), 0.0, float(ping.max_range_m)))
-        hit_pt = o + np.where(has_hit, r, 0.0)[:, None] * d
+        # the echo's voxel: nudged along the beam so an echo exactly on a face lands in the voxel behind it
+        hit_pt = o + (np.where(has_hit, r, 0.0) + HIT_NUDGE * half)[:, None] * d
         # each axis step moves at most one voxel: a walk records at most sum |d_a| L / res_a + 3 voxels per beam
         cap = int(np.ceil((free_len[:, None] * np.abs(d) / grid.resolution).sum()) + 4 * len(d) + 4)
         miss = np.empty((cap, 3), dtype=np.int64)
