@@ -232,3 +232,19 @@ def test_sensed_voxels_from_a_map_make_the_sensed_obstacle_visible_to_the_ray_ca
     sensed = build_block_occupancy(grid, [SensedVoxels.from_voxels(grid, m.occupied_voxels())], 0.0)
     again = cast_rays(sensed, p.origin, p.directions, p.max_range_m)
     np.testing.assert_allclose(again[p.hit], p.ranges[p.hit], atol=1e-9)
+
+
+def test_signed_distance_is_exact_across_many_groups_and_far_away():
+    # voxels spread over 300 x 200 x 90 voxels: several groups and cells of the box hierarchy are pruned
+    grid = VoxelGrid((-50.0, 10.0, -90.0), (2.0, 1.0, 1.0), (300, 200, 90))
+    rng = np.random.default_rng(4)
+    vox = np.vstack([rng.integers(0, grid.shape, (400, 3)), np.argwhere(np.ones((9, 2, 6), dtype=bool)) + [150, 70, 40]])
+    cloud = SensedVoxels.from_voxels(grid, vox)
+    lo, hi = grid.origin - 200.0, grid.origin + np.asarray(grid.shape) * grid.resolution + 200.0
+    P = np.vstack([rng.uniform(lo, hi, (1500, 3)), rng.uniform([240.0, 78.0, -52.0], [272.0, 84.0, -42.0], (500, 3))])
+    got = cloud.signed_distance(P[:, 0], P[:, 1], P[:, 2])
+    want = _brute_outside(P, grid.origin + (cloud.voxels + 0.5) * grid.resolution, 0.5 * grid.resolution)
+    outside = got >= 0
+    assert outside.sum() > 1500 and (~outside).sum() > 20
+    np.testing.assert_allclose(got[outside], want[outside], rtol=0, atol=1e-9)
+    assert np.all(want[~outside] == 0.0)

@@ -5,16 +5,12 @@ protocol, so it goes where a world's obstacles go (``world.obstacles.append``):
 the block store rasterizes it and the safety field reads its distances through
 ``aabb()`` and ``signed_distance`` like any primitive.
 
-The distance outside is exact: the distance from a point to a cube (box) is at
-least the distance to the cube's centre less the half-diagonal, and at most the
-distance to the centre.  So with ``best`` the least box distance among some
-cubes whose centres are the point's nearest, every cube nearer than ``best``
-has its centre within ``best + half-diagonal``: the k nearest centres (k = 8,
-then 64, from a ``scipy.spatial.cKDTree``) settle a point when the k-th centre
-is already farther than that; the rest get every cube whose centre lies within
-``best + half-diagonal`` (a ball query).  Inside a voxel of the set the value is
-minus the exact distance to the complement, computed the same way over the free
-face-neighbours of the set (the union's boundary is made of their faces).
+The distance outside is exact: the minimum over all cubes of the point-to-box
+distance, found through a two-level box hierarchy (:mod:`ftastar.sensing.boxdist`:
+a group or cell of cubes is skipped when its bounding box is already farther than
+the best cube, so nothing nearer is ever skipped).  Inside a voxel of the set the
+value is minus the exact distance to the complement, computed the same way over
+the free face-neighbours of the set (the union's boundary is made of their faces).
 """
 
 from __future__ import annotations
@@ -22,62 +18,13 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..formatting import fmt_point
 from ..world.grid import VoxelGrid
 from ..world.obstacles import Mesh
+from .boxdist import BoxSet, box_distances, box_set
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
-#: Nearest centres examined per point before the exact fallback (each stage settles most points).
-K_STAGES = (8, 64)
-
-
-def _box_distance(P: np.ndarray, C: np.ndarray, h: np.ndarray) -> np.ndarray:
-    """Distance from points ``P`` (..., 3) to boxes of half-extent ``h`` centred at ``C`` (..., 3)."""
-    q = np.maximum(np.abs(P - C) - h, 0.0)
-    return np.sqrt((q * q).sum(axis=-1))
-
-
-class _BoxSet:
-    """Exact distance from points to the union of equal axis-aligned boxes (centres in a k-d tree)."""
-
-    def __init__(self, centres: np.ndarray, half: np.ndarray):
-        self.centres = centres
-        self.half = half
-        self.half_diag = float(np.sqrt((half * half).sum()))
-        self.tree = cKDTree(centres) if len(centres) else None
-
-    def distance(self, P: np.ndarray) -> np.ndarray:
-        n = len(P)
-        K = len(self.centres)
-        if K == 0 or self.tree is None:
-            return np.full(n, np.inf)
-        best = np.full(n, np.inf)
-        todo = np.arange(n)
-        for k in K_STAGES:
-            k = min(k, K)
-            dist, idx = self.tree.query(P[todo], k=k)
-            dist = dist.reshape(len(todo), k)
-            idx = idx.reshape(len(todo), k)
-            b = _box_distance(P[todo, None, :], self.centres[idx], self.half).min(axis=1)
-            best[todo] = b
-            if k == K:
-                return best
-            open_ = dist[:, -1] - self.half_diag < b  # an unexamined cube might still be nearer
-            todo = todo[open_]
-            if len(todo) == 0:
-                return best
-        # the few left: every cube whose centre is within best + half-diagonal
-        lists = self.tree.query_ball_point(P[todo], best[todo] + self.half_diag * (1 + 1e-12) + 1e-12)
-        counts = np.fromiter((len(v) for v in lists), dtype=np.int64, count=len(lists))
-        flat = np.fromiter((j for v in lists for j in v), dtype=np.int64, count=int(counts.sum()))
-        owner = np.repeat(np.arange(len(todo)), counts)
-        d = _box_distance(P[todo][owner], self.centres[flat], self.half)
-        m = np.full(len(todo), np.inf)
-        np.minimum.at(m, owner, d)
-        best[todo] = np.minimum(best[todo], m)
-        return best
 
 
 class SensedVoxels:
@@ -108,9 +55,8 @@ class SensedVoxels:
         self._ny, self._nz = int(shape[1]), int(shape[2])
         self.keys = np.unique(self._key(v))
         self.voxels = self._unkey(self.keys)
-        self._half = 0.5 * np.asarray(grid.resolution, dtype=np.float64)
-        self._solid = _BoxSet(self._centres(self.voxels), self._half)
-        self._shell: _BoxSet | None = None
+        self._solid = box_set(grid.origin, grid.resolution, self.voxels)
+        self._shell: BoxSet | None = None
 
     @classmethod
     def from_voxels(cls, grid: VoxelGrid, vox) -> SensedVoxels:
@@ -144,13 +90,13 @@ class SensedVoxels:
             out[ok] = self.keys[pos] == k
         return out
 
-    def _shell_set(self) -> _BoxSet:
+    def _shell_set(self) -> BoxSet:
         """The free face-neighbours of the set (cubes; outside the grid included)."""
         if self._shell is None:
             nb = (self.voxels[:, None, :] + _FACES[None, :, :]).reshape(-1, 3)
             nb = nb[~self.contains_voxels(nb)]
             nb = np.unique(nb, axis=0)
-            self._shell = _BoxSet(self._centres(nb), self._half)
+            self._shell = box_set(self.grid.origin, self.grid.resolution, nb)
         return self._shell
 
     # ------------------------------------------------------------------ the Obstacle protocol
@@ -182,14 +128,14 @@ class SensedVoxels:
         """
         X, Y, Z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
         P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=-1)
-        d = self._solid.distance(P)
+        d = box_distances(self._solid, P)
         on = np.nonzero(d == 0.0)[0]
         if len(on):
             g = self.grid
             vox = np.floor((P[on] - g.origin) / g.resolution).astype(np.int64)
             inner = on[self.contains_voxels(vox)]
             if len(inner):
-                d[inner] = -self._shell_set().distance(P[inner])
+                d[inner] = -box_distances(self._shell_set(), P[inner])
         return d.reshape(X.shape)
 
     def to_spec(self) -> dict[str, Any]:
