@@ -13,7 +13,6 @@ from ftastar.sensing import (
     Altimeter,
     AltimeterSpec,
     Sonar,
-    SonarSpec,
     altimeter_spec,
     attitude_matrix,
     body_directions,
@@ -108,7 +107,7 @@ def test_walk_visits_the_segment_traversal_voxels_up_to_the_hit(truth):
 
 
 def test_outside_the_grid_is_no_hit_and_a_ray_may_enter_from_outside(truth):
-    grid, occ, _ = truth
+    _, occ, _ = truth
     # from 10 m outside the x = 0 face into the box (x from 6 m): entry at x = 6 m
     r = cast_rays(occ, [-10.0, 24.5, 5.5], [[1.0, 0.0, 0.0]], 100.0)
     assert r[0] == pytest.approx(16.0, abs=1e-9)
@@ -151,7 +150,7 @@ def test_beams_turn_with_heading_and_pitch():
 
 
 def test_a_perfect_ping_measures_the_true_ranges(truth):
-    grid, occ, _ = truth
+    _, occ, _ = truth
     sonar = Sonar("perfect")
     p = sonar.ping(occ, [24.5, 24.5, 12.5], 0.0, 0.0)
     want = cast_rays(occ, p.origin, p.directions, sonar.spec.range_m)
@@ -253,7 +252,7 @@ def test_messages_say_what_is_allowed():
 
 # ------------------------------------------------------------------ altimeter
 def test_altimeter_measures_the_range_to_the_voxelised_bottom(truth):
-    grid, occ, _ = truth
+    _, occ, _ = truth
     alt = Altimeter(AltimeterSpec(range_noise_m=0.0))
     # the box's top voxels end at z = 10 m (centres at z <= 9.5 m are blocked)
     assert alt.measure(occ, [10.3, 20.7, 25.0]) == pytest.approx(15.0, abs=1e-9)

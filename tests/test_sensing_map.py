@@ -123,7 +123,7 @@ def cloud():
     """A clump of 60 voxels plus 40 scattered ones, on an anisotropic grid."""
     grid = VoxelGrid((0.0, -4.0, 2.0), (1.0, 0.5, 0.75), (40, 60, 30))
     rng = np.random.default_rng(0)
-    clump = np.argwhere(np.ones((5, 4, 3), dtype=bool)) + [12, 20, 10]
+    clump = np.argwhere(np.ones((5, 4, 3), dtype=bool)) + np.array([12, 20, 10])
     scattered = rng.integers([0, 0, 0], grid.shape, (40, 3))
     return SensedVoxels.from_voxels(grid, np.vstack([clump, scattered, clump[:5]]))
 
@@ -188,7 +188,7 @@ def test_the_store_and_the_dense_rasterization_take_it_like_any_obstacle(cloud):
 def test_the_safety_field_of_a_world_with_sensed_voxels():
     sc = scenario_from_dict({"name": "s", "world": {"size": [32, 32, 16], "resolution": 1.0, "obstacles": []},
                              "start": [2, 2, 8], "goal": [30, 30, 8]})
-    vox = np.argwhere(np.ones((3, 3, 3), dtype=bool)) + [14, 14, 6]
+    vox = np.argwhere(np.ones((3, 3, 3), dtype=bool)) + np.array([14, 14, 6])
     params = SafetyFieldParams(sigma_m=2.0, k_v=0, k_a=0, k_tau=0)
     fields = []
     for storage in ("dense", "sparse"):
@@ -238,7 +238,8 @@ def test_signed_distance_is_exact_across_many_groups_and_far_away():
     # voxels spread over 300 x 200 x 90 voxels: several groups and cells of the box hierarchy are pruned
     grid = VoxelGrid((-50.0, 10.0, -90.0), (2.0, 1.0, 1.0), (300, 200, 90))
     rng = np.random.default_rng(4)
-    vox = np.vstack([rng.integers(0, grid.shape, (400, 3)), np.argwhere(np.ones((9, 2, 6), dtype=bool)) + [150, 70, 40]])
+    vox = np.vstack([rng.integers(0, grid.shape, (400, 3)),
+                     np.argwhere(np.ones((9, 2, 6), dtype=bool)) + np.array([150, 70, 40])])
     cloud = SensedVoxels.from_voxels(grid, vox)
     lo, hi = grid.origin - 200.0, grid.origin + np.asarray(grid.shape) * grid.resolution + 200.0
     P = np.vstack([rng.uniform(lo, hi, (1500, 3)), rng.uniform([240.0, 78.0, -52.0], [272.0, 84.0, -42.0], (500, 3))])

@@ -172,7 +172,7 @@ class SensedVoxels:
                 corners[:, m, b] += u * res[b]
                 corners[:, m, c] += v * res[c]
             idx = n0 + 4 * np.arange(len(exposed))[:, None]
-            tris.append(np.concatenate([idx + [0, 1, 2], idx + [0, 2, 3]]))
+            tris.append(np.concatenate([idx + np.array([0, 1, 2]), idx + np.array([0, 2, 3])]))
             verts.append(corners.reshape(-1, 3))
             n0 += 4 * len(exposed)
         if not verts:

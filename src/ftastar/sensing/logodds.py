@@ -131,7 +131,7 @@ class LogOddsMap:
         e = LOGODDS_BLOCK
         b = vox // e
         loc = vox - b * e
-        nbx, nby, nbz = self.nblocks
+        _, nby, nbz = self.nblocks
         return (b[:, 0] * nby + b[:, 1]) * nbz + b[:, 2], (loc[:, 0] * e + loc[:, 1]) * e + loc[:, 2]
 
     def _slots(self, bids: np.ndarray) -> np.ndarray:
@@ -181,7 +181,7 @@ class LogOddsMap:
             return np.zeros((0, 3), dtype=np.int64)
         slot, loc = np.nonzero(self.state[: self.used])
         e = LOGODDS_BLOCK
-        nbx, nby, nbz = self.nblocks
+        _, nby, nbz = self.nblocks
         bid = self.block_ids[slot]
         bc = np.stack([bid // (nby * nbz), (bid // nbz) % nby, bid % nbz], axis=-1)
         lc = np.stack([loc // (e * e), (loc // e) % e, loc % e], axis=-1)

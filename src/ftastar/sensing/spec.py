@@ -37,7 +37,7 @@ _BOUNDS: dict[str, tuple[float, bool, float, bool, str]] = {
 
 
 def _rule(name: str) -> str:
-    lo, lo_ok, hi, hi_ok, unit = _BOUNDS[name]
+    lo, lo_ok, hi, _, unit = _BOUNDS[name]
     u = f" {unit}" if unit else ""
     if math.isinf(hi):
         return f"must be {'>=' if lo_ok else '>'} {lo:g}{u}"
@@ -98,8 +98,8 @@ class SonarSpec(_SensorSpec):
     h_fov_deg: float = 120.0
     v_fov_deg: float = 20.0
     range_m: float = 100.0
-    h_beams: int = Field(64, strict=True)
-    v_beams: int = Field(8, strict=True)
+    h_beams: int = Field(default=64, strict=True)
+    v_beams: int = Field(default=8, strict=True)
     ping_rate_hz: float = 2.0
     range_noise_m: float = 0.1
     range_noise_frac: float = 0.0
