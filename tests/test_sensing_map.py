@@ -249,3 +249,11 @@ def test_signed_distance_is_exact_across_many_groups_and_far_away():
     assert outside.sum() > 1500 and (~outside).sum() > 20
     np.testing.assert_allclose(got[outside], want[outside], rtol=0, atol=1e-9)
     assert np.all(want[~outside] == 0.0)
+
+
+def test_voxels_the_prior_already_blocks_can_be_left_out():
+    grid = VoxelGrid.from_size((32.0, 32.0, 16.0), 1.0)
+    prior = build_block_occupancy(grid, [Box((10.0, 10.0, 0.0), (14.0, 14.0, 8.0))], 1.0)
+    vox = np.array([[11, 11, 4], [14, 11, 4], [20, 20, 8]])  # inside, within the inflation, outside
+    assert SensedVoxels.from_voxels(grid, vox, exclude=prior).voxels.tolist() == [[20, 20, 8]]
+    assert len(SensedVoxels.from_voxels(grid, vox)) == 3

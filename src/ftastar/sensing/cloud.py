@@ -22,6 +22,7 @@ import numpy as np
 from ..formatting import fmt_point
 from ..world.grid import VoxelGrid
 from ..world.obstacles import Mesh
+from ..world.validity import Occupancy, points_free
 from .boxdist import BoxSet, box_distances, box_set
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
@@ -59,15 +60,21 @@ class SensedVoxels:
         self._shell: BoxSet | None = None
 
     @classmethod
-    def from_voxels(cls, grid: VoxelGrid, vox) -> SensedVoxels:
+    def from_voxels(cls, grid: VoxelGrid, vox, exclude: Occupancy | None = None) -> SensedVoxels:
         """The obstacle of voxel indices ``vox`` (K, 3), e.g. ``LogOddsMap.occupied_voxels()``.
 
         Parameters
         ----------
         grid : VoxelGrid
         vox : array_like, int (K, 3)
+        exclude : Occupancy, optional
+            Voxels blocked here (on the same grid; e.g. the prior world's ``occupancy``,
+            which the planners avoid already) are left out.
         """
-        return cls(grid, vox)
+        v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+        if exclude is not None and len(v):
+            v = v[points_free(exclude, np.ascontiguousarray(grid.origin + (v + 0.5) * grid.resolution))]
+        return cls(grid, v)
 
     # ------------------------------------------------------------------ helpers
     def _key(self, v: np.ndarray) -> np.ndarray:
