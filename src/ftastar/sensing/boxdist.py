@@ -1,14 +1,14 @@
-"""Exact distance from points to a union of equal voxel cubes: a two-level box hierarchy, compiled.
+"""Exact distance from points to a union of equal voxel cubes: a bounding-box tree over Morton order, compiled.
 
-The cubes (voxels of one grid) are grouped into cells of :data:`CELL_EDGE`^3 voxels
-and the cells into groups of :data:`GROUP_EDGE`^3 voxels; each cell and group
-keeps the tight bounding box of its cubes.  A query visits the groups, the cells
-of a group and the cubes of a cell only while their box is nearer than the best
-cube found so far -- a cube inside a box is never nearer than the box -- so the
-answer is the exact minimum over all cubes, and a point far from everything
-costs one box test per group.  Consecutive points usually share their nearest
-cell (a block of the safety field is 16^3 neighbouring voxel centres), so each
-query starts from the previous point's best cell.
+The cubes (voxels of one grid) are sorted along the Morton (Z-order) curve of
+their indices and cut into leaves of :data:`LEAF` consecutive cubes; an implicit
+complete binary tree over the leaves keeps the tight bounding box of each
+node's cubes.  A query descends nearer child first and skips a node whose box
+is already no nearer than the best cube found -- a cube inside a box is never
+nearer than the box -- so the answer is the exact minimum over all cubes.
+Consecutive points usually share their nearest leaf (a block of the safety
+field is 16^3 neighbouring voxel centres), so each query starts from the
+previous point's best leaf.
 """
 
 from __future__ import annotations
@@ -18,35 +18,33 @@ from typing import NamedTuple
 import numpy as np
 from numba import njit
 
-#: Voxels per edge of the first grouping level (cells).
-CELL_EDGE = 8
-#: Voxels per edge of the second grouping level (groups); a multiple of CELL_EDGE.
-GROUP_EDGE = 64
+#: Cubes per leaf of the tree.
+LEAF = 8
 
 
 class BoxSet(NamedTuple):
-    """Cubes of half-extent ``half`` (metres) at ``centres``, sorted by group and cell (numba-passable).
+    """Cubes of half-extent ``half`` (metres) at ``centres`` in Morton order, with their box tree (numba-passable).
 
-    ``cell_lo/hi`` and ``group_lo/hi`` are the tight metre boxes of the cubes of each cell
-    and group; cell ``c`` holds cubes ``cell_start[c] .. cell_start[c + 1] - 1``, group
-    ``g`` holds cells ``group_start[g] .. group_start[g + 1] - 1``.
+    Node ``n`` of the implicit tree (root 1, children ``2n`` and ``2n + 1``; the leaves
+    are nodes ``n_leaves .. 2 n_leaves - 1``, ``n_leaves`` a power of two) has the box
+    ``lo[n] .. hi[n]`` (metres; empty nodes have ``lo = +inf``).  Leaf ``l`` holds cubes
+    ``l * LEAF .. min((l + 1) * LEAF, K) - 1``.
     """
 
     centres: np.ndarray
     half: np.ndarray
-    cell_lo: np.ndarray
-    cell_hi: np.ndarray
-    cell_start: np.ndarray
-    group_lo: np.ndarray
-    group_hi: np.ndarray
-    group_start: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    n_leaves: int
 
 
-def _key(v: np.ndarray, edge: int) -> np.ndarray:
-    c = v // edge
-    c = c - c.min(axis=0)
-    span = c.max(axis=0) + 1
-    return (c[:, 0] * span[1] + c[:, 1]) * span[2] + c[:, 2]
+def _spread(v: np.ndarray) -> np.ndarray:
+    """The bits of 21-bit integers spread to every third bit (for a 63-bit Morton key)."""
+    x = v.astype(np.uint64) & np.uint64(0x1FFFFF)
+    for shift, mask in ((32, 0x1F00000000FFFF), (16, 0x1F0000FF0000FF), (8, 0x100F00F00F00F00F),
+                        (4, 0x10C30C30C30C30C3), (2, 0x1249249249249249)):
+        x = (x | (x << np.uint64(shift))) & np.uint64(mask)
+    return x
 
 
 def box_set(origin, resolution, voxels: np.ndarray) -> BoxSet:
@@ -56,31 +54,30 @@ def box_set(origin, resolution, voxels: np.ndarray) -> BoxSet:
     v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
     half = 0.5 * res
     if len(v) == 0:
-        z3 = np.zeros((0, 3))
-        return BoxSet(z3, half, z3, z3, np.zeros(1, np.int64), z3, z3, np.zeros(1, np.int64))
-    gk = _key(v, GROUP_EDGE)
-    ck = _key(v, CELL_EDGE)
-    order = np.lexsort((ck, gk))
-    v, gk, ck = v[order], gk[order], ck[order]
-    centres = origin + (v + 0.5) * res
-    cell_first = np.nonzero(np.r_[True, (ck[1:] != ck[:-1]) | (gk[1:] != gk[:-1])])[0]
-    cell_start = np.r_[cell_first, len(v)].astype(np.int64)
-    lo = centres - half
-    hi = centres + half
-    cell_lo = np.minimum.reduceat(lo, cell_first, axis=0)
-    cell_hi = np.maximum.reduceat(hi, cell_first, axis=0)
-    gk_cell = gk[cell_first]
-    group_first = np.nonzero(np.r_[True, gk_cell[1:] != gk_cell[:-1]])[0]
-    group_start = np.r_[group_first, len(cell_first)].astype(np.int64)
-    group_lo = np.minimum.reduceat(cell_lo, group_first, axis=0)
-    group_hi = np.maximum.reduceat(cell_hi, group_first, axis=0)
-    return BoxSet(np.ascontiguousarray(centres), half, np.ascontiguousarray(cell_lo), np.ascontiguousarray(cell_hi),
-                  cell_start, np.ascontiguousarray(group_lo), np.ascontiguousarray(group_hi), group_start)
+        return BoxSet(np.zeros((0, 3)), half, np.full((2, 3), np.inf), np.full((2, 3), -np.inf), 1)
+    u = v - v.min(axis=0)  # the neighbours of a set may have index -1
+    key = (_spread(u[:, 0]) << np.uint64(2)) | (_spread(u[:, 1]) << np.uint64(1)) | _spread(u[:, 2])
+    v = v[np.argsort(key, kind="stable")]
+    centres = np.ascontiguousarray(origin + (v + 0.5) * res)
+    n_leaves = 1
+    while n_leaves * LEAF < len(v):
+        n_leaves *= 2
+    lo = np.full((2 * n_leaves, 3), np.inf)
+    hi = np.full((2 * n_leaves, 3), -np.inf)
+    first = np.arange(0, len(v), LEAF)
+    lo[n_leaves:n_leaves + len(first)] = np.minimum.reduceat(centres - half, first, axis=0)
+    hi[n_leaves:n_leaves + len(first)] = np.maximum.reduceat(centres + half, first, axis=0)
+    n = n_leaves // 2
+    while n >= 1:  # parents from children, one level at a time
+        lo[n:2 * n] = np.minimum(lo[2 * n:4 * n:2], lo[2 * n + 1:4 * n:2])
+        hi[n:2 * n] = np.maximum(hi[2 * n:4 * n:2], hi[2 * n + 1:4 * n:2])
+        n //= 2
+    return BoxSet(centres, half, lo, hi, n_leaves)
 
 
 @njit(cache=True, inline="always")
 def _axis_gap(p, lo, hi):
-    """Distance from coordinate p to the interval lo .. hi (0 inside)."""
+    """Distance from coordinate p to the interval lo .. hi (0 inside; inf for an empty interval)."""
     if p < lo:
         return lo - p
     if p > hi:
@@ -89,27 +86,23 @@ def _axis_gap(p, lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _gap2(p0, p1, p2, lo, hi, i):
-    """Squared distance from a point to the box ``lo[i] .. hi[i]``."""
-    g0 = _axis_gap(p0, lo[i, 0], hi[i, 0])
-    g1 = _axis_gap(p1, lo[i, 1], hi[i, 1])
-    g2 = _axis_gap(p2, lo[i, 2], hi[i, 2])
+def _gap2(p0, p1, p2, lo, hi, n):
+    """Squared distance from a point to the box of node ``n``."""
+    g0 = _axis_gap(p0, lo[n, 0], hi[n, 0])
+    g1 = _axis_gap(p1, lo[n, 1], hi[n, 1])
+    g2 = _axis_gap(p2, lo[n, 2], hi[n, 2])
     return g0 * g0 + g1 * g1 + g2 * g2
 
 
 @njit(cache=True, inline="always")
-def _cube2(p0, p1, p2, centres, half, i):
-    """Squared distance from a point to cube ``i``."""
-    g0 = max(abs(p0 - centres[i, 0]) - half[0], 0.0)
-    g1 = max(abs(p1 - centres[i, 1]) - half[1], 0.0)
-    g2 = max(abs(p2 - centres[i, 2]) - half[2], 0.0)
-    return g0 * g0 + g1 * g1 + g2 * g2
-
-
-@njit(cache=True, inline="always")
-def _scan_cell(bs, p0, p1, p2, c, best):
-    for i in range(bs.cell_start[c], bs.cell_start[c + 1]):
-        d = _cube2(p0, p1, p2, bs.centres, bs.half, i)
+def _scan_leaf(bs, p0, p1, p2, leaf, best):
+    """Least squared cube distance of a leaf's cubes and ``best``."""
+    K = bs.centres.shape[0]
+    for i in range(leaf * LEAF, min((leaf + 1) * LEAF, K)):
+        g0 = max(abs(p0 - bs.centres[i, 0]) - bs.half[0], 0.0)
+        g1 = max(abs(p1 - bs.centres[i, 1]) - bs.half[1], 0.0)
+        g2 = max(abs(p2 - bs.centres[i, 2]) - bs.half[2], 0.0)
+        d = g0 * g0 + g1 * g1 + g2 * g2
         if d < best:
             best = d
     return best
@@ -117,28 +110,63 @@ def _scan_cell(bs, p0, p1, p2, c, best):
 
 @njit(cache=True)
 def _distances(bs, P, out):
-    n_groups = bs.group_lo.shape[0]
-    last = 0  # the previous point's best cell
+    nl = bs.n_leaves
+    stack = np.empty(128, dtype=np.int64)
+    last = 0  # the previous point's best leaf
     for n in range(P.shape[0]):
         p0, p1, p2 = P[n, 0], P[n, 1], P[n, 2]
-        best = _scan_cell(bs, p0, p1, p2, last, np.inf)
-        best_cell = last
-        for g in range(n_groups):
-            if _gap2(p0, p1, p2, bs.group_lo, bs.group_hi, g) >= best:
+        best = _scan_leaf(bs, p0, p1, p2, last, np.inf)
+        best_leaf = last
+        top = 0
+        stack[0] = 1
+        top = 1
+        while top > 0:
+            top -= 1
+            node = stack[top]
+            if _gap2(p0, p1, p2, bs.lo, bs.hi, node) >= best:
                 continue
-            for c in range(bs.group_start[g], bs.group_start[g + 1]):
-                if c == last or _gap2(p0, p1, p2, bs.cell_lo, bs.cell_hi, c) >= best:
-                    continue
-                b = _scan_cell(bs, p0, p1, p2, c, best)
-                if b < best:
-                    best = b
-                    best_cell = c
-        last = best_cell
+            if node >= nl:
+                leaf = node - nl
+                if leaf != last:
+                    b = _scan_leaf(bs, p0, p1, p2, leaf, best)
+                    if b < best:
+                        best = b
+                        best_leaf = leaf
+                continue
+            a = 2 * node
+            ga = _gap2(p0, p1, p2, bs.lo, bs.hi, a)
+            gb = _gap2(p0, p1, p2, bs.lo, bs.hi, a + 1)
+            # push the farther child first so the nearer one is searched first
+            if ga <= gb:
+                if gb < best:
+                    stack[top] = a + 1
+                    top += 1
+                if ga < best:
+                    stack[top] = a
+                    top += 1
+            else:
+                if ga < best:
+                    stack[top] = a
+                    top += 1
+                if gb < best:
+                    stack[top] = a + 1
+                    top += 1
+        last = best_leaf
         out[n] = np.sqrt(best)
 
 
 def box_distances(bs: BoxSet, points_m) -> np.ndarray:
-    """Exact distance (metres) from each point (rows, metres) to the union of the cubes; ``inf`` if there are none."""
+    """Exact distance (metres) from each point (rows, metres) to the union of the cubes; ``inf`` if there are none.
+
+    Parameters
+    ----------
+    bs : BoxSet
+    points_m : array_like, (N, 3)
+
+    Returns
+    -------
+    ndarray, float64, (N,)
+    """
     P = np.ascontiguousarray(np.asarray(points_m, dtype=np.float64).reshape(-1, 3))
     if len(bs.centres) == 0:
         return np.full(len(P), np.inf)

@@ -6,9 +6,9 @@ the block store rasterizes it and the safety field reads its distances through
 ``aabb()`` and ``signed_distance`` like any primitive.
 
 The distance outside is exact: the minimum over all cubes of the point-to-box
-distance, found through a two-level box hierarchy (:mod:`ftastar.sensing.boxdist`:
-a group or cell of cubes is skipped when its bounding box is already farther than
-the best cube, so nothing nearer is ever skipped).  Inside a voxel of the set the
+distance, found through a bounding-box tree over the cubes in Morton order
+(:mod:`ftastar.sensing.boxdist`: a node is skipped when its box is already no
+nearer than the best cube, so nothing nearer is ever skipped).  Inside a voxel of the set the
 value is minus the exact distance to the complement, computed the same way over
 the free face-neighbours of the set (the union's boundary is made of their faces).
 """
@@ -102,7 +102,10 @@ class SensedVoxels:
         if self._shell is None:
             nb = (self.voxels[:, None, :] + _FACES[None, :, :]).reshape(-1, 3)
             nb = nb[~self.contains_voxels(nb)]
-            nb = np.unique(nb, axis=0)
+            # distinct rows through 1-D keys of the grid grown by one voxel (neighbours may lie outside)
+            span = np.asarray(self.grid.shape, dtype=np.int64) + 2
+            k = np.unique(((nb[:, 0] + 1) * span[1] + nb[:, 1] + 1) * span[2] + nb[:, 2] + 1)
+            nb = np.stack([k // (span[1] * span[2]) - 1, (k // span[2]) % span[1] - 1, k % span[2] - 1], axis=-1)
             self._shell = box_set(self.grid.origin, self.grid.resolution, nb)
         return self._shell
 

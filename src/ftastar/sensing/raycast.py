@@ -85,7 +85,6 @@ def _cast(occ, o, d, length, out):
             step[a] = 0
             tmax[a] = np.inf
             tdelta[a] = np.inf
-    n_rec = 0
     cap = out.shape[0]
     if cap > 0:
         out[0, 0] = cur[0]
