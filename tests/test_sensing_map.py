@@ -106,7 +106,9 @@ def test_a_ping_in_a_400_cubed_world_allocates_only_the_blocks_its_beams_cross()
         if length > 0:
             v = segment_voxels(occ, p.origin, p.origin + (length + 0.5) * d) // 16
             touched.update(map(tuple, v.tolist()))
-    assert 0 < m.allocated_blocks <= len(touched)
+    nb = m.nblocks
+    allocated = {tuple(int(c) for c in np.unravel_index(b, nb)) for b in m.block_ids[: m.allocated_blocks]}
+    assert allocated and allocated <= touched
     assert m.allocated_blocks < 0.02 * 25**3  # of the world's 25^3 blocks
     assert m.nbytes < 0.05 * 400**3 * 4  # far below a dense float32 grid
     assert len(m.occupied_voxels()) > 0

@@ -97,6 +97,15 @@ class LogOddsMap:
     l_free : float
         An occupied voxel leaves the occupied state when its log-odds falls below
         ``l_free`` (``l_min <= l_free <= l_occ``; the gap is the hysteresis).
+
+    Attributes
+    ----------
+    nblocks : tuple of 3 int
+        Blocks of 16^3 voxels along each axis (block ``(i, j, k)`` holds voxels ``16 i .. 16 i + 15``, ...).
+    index : ndarray, int32
+        Per block (C order over ``nblocks``): its slot in the pool, -1 if never touched.
+    block_ids : ndarray, int64
+        Per slot (the first :attr:`allocated_blocks`): its block.
     """
 
     def __init__(self, grid: VoxelGrid, l_hit: float = 0.85, l_miss: float = -0.4, l_min: float = -2.0,
