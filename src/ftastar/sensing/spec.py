@@ -12,7 +12,7 @@ import math
 from collections.abc import Mapping
 from typing import Any
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
+from pydantic import BaseModel, ConfigDict, ValidationError, field_validator, model_validator
 
 from ..errors import InputError
 from ..formatting import clip_message
@@ -54,7 +54,8 @@ def _check(name: str, v: Any) -> Any:
 
 
 class _SensorSpec(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # strict: no strings for numbers, no booleans, no floats for beam counts (integers are floats)
+    model_config = ConfigDict(extra="forbid", frozen=True, strict=True)
 
     @field_validator("*")
     @classmethod
@@ -98,8 +99,8 @@ class SonarSpec(_SensorSpec):
     h_fov_deg: float = 120.0
     v_fov_deg: float = 20.0
     range_m: float = 100.0
-    h_beams: int = Field(default=64, strict=True)
-    v_beams: int = Field(default=8, strict=True)
+    h_beams: int = 64
+    v_beams: int = 8
     ping_rate_hz: float = 2.0
     range_noise_m: float = 0.1
     range_noise_frac: float = 0.0
