@@ -259,3 +259,23 @@ def test_voxels_the_prior_already_blocks_can_be_left_out():
     vox = np.array([[11, 11, 4], [14, 11, 4], [20, 20, 8]])  # inside, within the inflation, outside
     assert SensedVoxels.from_voxels(grid, vox, exclude=prior).voxels.tolist() == [[20, 20, 8]]
     assert len(SensedVoxels.from_voxels(grid, vox)) == 3
+
+
+def test_a_sensed_obstacle_missing_from_the_prior_blocks_the_prior_route():
+    from ftastar.world.validity import segment_free
+
+    spec = {"size": [64, 32, 24], "resolution": 1.0, "obstacles": []}
+    sc = scenario_from_dict({"name": "p", "world": spec, "start": [2, 16, 12], "goal": [62, 16, 12]})
+    prior = build_world(sc.world, vehicle_radius_m=1.0, storage="sparse")
+    truth = build_block_occupancy(prior.grid, [Box((36.0, 12.0, 8.0), (40.0, 20.0, 16.0))], 0.0)
+    a, b = np.array([2.0, 16.0, 12.0]), np.array([62.0, 16.0, 12.0])
+    assert segment_free(prior.occupancy, a, b)
+    m = LogOddsMap(prior.grid)
+    sonar = Sonar("perfect")  # with range noise the sensed face may lie a voxel nearer (docs/sensors.md)
+    for x in (4.0, 8.0, 12.0):
+        m.integrate(sonar.ping(truth, [x, 16.0, 12.0], 0.0, 0.0))
+    prior.obstacles.append(SensedVoxels.from_voxels(prior.grid, m.occupied_voxels(), exclude=prior.occupancy))
+    updated = build_block_occupancy(prior.grid, prior.obstacles, prior.inflation_m)
+    assert not segment_free(updated, a, b)
+    # the clearance now sees the sensed face (x = 36 m)
+    assert prior.clearance(np.array([[30.0, 16.0, 12.0]]))[0] == pytest.approx(6.0, abs=1e-9)
