@@ -24,6 +24,7 @@ from ..world.grid import VoxelGrid
 from ..world.obstacles import Mesh
 from ..world.validity import Occupancy, points_free
 from .boxdist import BoxSet, box_distances, box_set
+from .logodds import sorted_unique
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
 
@@ -54,7 +55,7 @@ class SensedVoxels:
             raise ValueError("sensed voxels must lie inside the grid")
         self.grid = grid
         self._ny, self._nz = int(shape[1]), int(shape[2])
-        self.keys = np.unique(self._key(v))
+        self.keys = sorted_unique(self._key(v))
         self.voxels = self._unkey(self.keys)
         self._solid = box_set(grid.origin, grid.resolution, self.voxels)
         self._shell: BoxSet | None = None
@@ -104,7 +105,7 @@ class SensedVoxels:
             nb = nb[~self.contains_voxels(nb)]
             # distinct rows through 1-D keys of the grid grown by one voxel (neighbours may lie outside)
             span = np.asarray(self.grid.shape, dtype=np.int64) + 2
-            k = np.unique(((nb[:, 0] + 1) * span[1] + nb[:, 1] + 1) * span[2] + nb[:, 2] + 1)
+            k = sorted_unique(((nb[:, 0] + 1) * span[1] + nb[:, 1] + 1) * span[2] + nb[:, 2] + 1)
             nb = np.stack([k // (span[1] * span[2]) - 1, (k // span[2]) % span[1] - 1, k % span[2] - 1], axis=-1)
             self._shell = box_set(self.grid.origin, self.grid.resolution, nb)
         return self._shell

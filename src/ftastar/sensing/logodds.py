@@ -36,6 +36,14 @@ THRESHOLD_EPS = 1e-6
 HIT_NUDGE = 1e-6
 
 
+def sorted_unique(a: np.ndarray) -> np.ndarray:
+    """The distinct values of a 1-D integer array, ascending (sort-based: faster here than ``np.unique``'s hash)."""
+    b = np.sort(a)
+    if len(b) < 2:
+        return b
+    return b[np.r_[True, b[1:] != b[:-1]]]
+
+
 class MapDelta(NamedTuple):
     """What one :meth:`LogOddsMap.integrate` changed.
 
@@ -146,7 +154,7 @@ class LogOddsMap:
     def _slots(self, bids: np.ndarray) -> np.ndarray:
         """Slots of the given blocks, allocating the missing ones."""
         s = self.index[bids]
-        new = np.unique(bids[s < 0])
+        new = sorted_unique(bids[s < 0])
         if len(new):
             need = self.used + len(new)
             if need > len(self.logodds):
@@ -233,8 +241,11 @@ class LogOddsMap:
         n_miss, n_hit = _beam_voxels(np.ascontiguousarray(grid.origin), np.ascontiguousarray(grid.resolution),
                                      np.asarray(self.shape, dtype=np.int64), o, d, free_len, hit_pt, has_hit,
                                      miss, hits)
-        hit_keys = np.unique(self._keys(hits[:n_hit]))
-        miss_keys = np.setdiff1d(np.unique(self._keys(miss[:n_miss])), hit_keys, assume_unique=True)
+        hit_keys = sorted_unique(self._keys(hits[:n_hit]))
+        miss_keys = sorted_unique(self._keys(miss[:n_miss]))
+        if len(hit_keys) and len(miss_keys):
+            pos = np.minimum(np.searchsorted(hit_keys, miss_keys), len(hit_keys) - 1)
+            miss_keys = miss_keys[hit_keys[pos] != miss_keys]
         keys = np.concatenate([hit_keys, miss_keys])
         if len(keys) == 0:
             return self._delta(np.zeros(0, np.int64), np.zeros(0, np.int64))
