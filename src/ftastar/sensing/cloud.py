@@ -1,0 +1,204 @@
+"""The sensed-voxel obstacle: the union of a log-odds map's occupied voxels as cubes, with an exact signed distance.
+
+:class:`SensedVoxels` implements the :class:`~ftastar.world.obstacles.Obstacle`
+protocol, so it goes where a world's obstacles go (``world.obstacles.append``):
+the block store rasterizes it and the safety field reads its distances through
+``aabb()`` and ``signed_distance`` like any primitive.
+
+The distance outside is exact: the minimum over all cubes of the point-to-box
+distance, found through a bounding-box tree over the cubes in Morton order
+(:mod:`ftastar.sensing.boxdist`: a node is skipped when its box is already no
+nearer than the best cube, so nothing nearer is ever skipped).  Inside a voxel of the set the
+value is minus the exact distance to the complement, computed the same way over
+the free face-neighbours of the set (the union's boundary is made of their faces).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ..formatting import fmt_point
+from ..world.grid import VoxelGrid
+from ..world.obstacles import Mesh
+from ..world.validity import Occupancy, points_free
+from .boxdist import BoxSet, box_distances, box_set
+from .logodds import sorted_unique
+
+_FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
+
+
+class SensedVoxels:
+    """The union of sensed voxels as axis-aligned cubes of the grid's voxel size (an ``Obstacle``).
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+        The grid the voxel indices refer to.
+    voxels : array_like, int (K, 3)
+        Voxel indices inside the grid (duplicates are dropped); may be empty.
+
+    Notes
+    -----
+    ``signed_distance`` is exact outside (metres to the nearest cube) and minus the exact
+    distance to the union's boundary inside; ``inf`` everywhere for an empty set.
+    ``aabb()`` of an empty set is a zero-size box at the grid's origin.
+    """
+
+    kind = "sensed_voxels"
+
+    def __init__(self, grid: VoxelGrid, voxels):
+        v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
+        shape = np.asarray(grid.shape, dtype=np.int64)
+        if len(v) and (np.any(v < 0) or np.any(v >= shape)):
+            raise ValueError("sensed voxels must lie inside the grid")
+        self.grid = grid
+        self._ny, self._nz = int(shape[1]), int(shape[2])
+        self.keys = sorted_unique(self._key(v))
+        self.voxels = self._unkey(self.keys)
+        self._solid = box_set(grid.origin, grid.resolution, self.voxels)
+        self._shell: BoxSet | None = None
+
+    @classmethod
+    def from_voxels(cls, grid: VoxelGrid, vox, exclude: Occupancy | None = None) -> SensedVoxels:
+        """The obstacle of voxel indices ``vox`` (K, 3), e.g. ``LogOddsMap.occupied_voxels()``.
+
+        Parameters
+        ----------
+        grid : VoxelGrid
+        vox : array_like, int (K, 3)
+        exclude : Occupancy, optional
+            Voxels blocked here (on the same grid; e.g. the prior world's ``occupancy``,
+            which the planners avoid already) are left out.
+        """
+        v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+        if exclude is not None and len(v):
+            v = v[points_free(exclude, np.ascontiguousarray(grid.origin + (v + 0.5) * grid.resolution))]
+        return cls(grid, v)
+
+    # ------------------------------------------------------------------ helpers
+    def _key(self, v: np.ndarray) -> np.ndarray:
+        return (v[:, 0] * self._ny + v[:, 1]) * self._nz + v[:, 2]
+
+    def _unkey(self, k: np.ndarray) -> np.ndarray:
+        return np.stack([k // (self._ny * self._nz), (k // self._nz) % self._ny, k % self._nz], axis=-1).astype(np.int64)
+
+    def _centres(self, v: np.ndarray) -> np.ndarray:
+        return self.grid.origin + (v + 0.5) * self.grid.resolution
+
+    def contains_voxels(self, vox) -> np.ndarray:
+        """True where voxel rows (K, 3) belong to the set (False outside the grid)."""
+        v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+        ok = np.all((v >= 0) & (v < np.asarray(self.grid.shape)), axis=1)
+        out = np.zeros(len(v), dtype=bool)
+        if len(self.keys) and ok.any():
+            k = self._key(v[ok])
+            pos = np.minimum(np.searchsorted(self.keys, k), len(self.keys) - 1)
+            out[ok] = self.keys[pos] == k
+        return out
+
+    def _shell_set(self) -> BoxSet:
+        """The free face-neighbours of the set (cubes; outside the grid included)."""
+        if self._shell is None:
+            nb = (self.voxels[:, None, :] + _FACES[None, :, :]).reshape(-1, 3)
+            nb = nb[~self.contains_voxels(nb)]
+            # distinct rows through 1-D keys of the grid grown by one voxel (neighbours may lie outside)
+            span = np.asarray(self.grid.shape, dtype=np.int64) + 2
+            k = sorted_unique(((nb[:, 0] + 1) * span[1] + nb[:, 1] + 1) * span[2] + nb[:, 2] + 1)
+            nb = np.stack([k // (span[1] * span[2]) - 1, (k // span[2]) % span[1] - 1, k % span[2] - 1], axis=-1)
+            self._shell = box_set(self.grid.origin, self.grid.resolution, nb)
+        return self._shell
+
+    # ------------------------------------------------------------------ the Obstacle protocol
+    @property
+    def centre(self) -> np.ndarray:
+        """Centre of the bounding box, metres."""
+        lo, hi = self.aabb()
+        return 0.5 * (lo + hi)
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """The cubes' bounding box (outer faces), metres."""
+        g = self.grid
+        if len(self.voxels) == 0:
+            return g.origin.copy(), g.origin.copy()
+        return g.origin + self.voxels.min(axis=0) * g.resolution, g.origin + (self.voxels.max(axis=0) + 1) * g.resolution
+
+    def signed_distance(self, x, y, z) -> np.ndarray:
+        """Signed distance (metres) to the union of cubes; broadcasts over numpy arrays.
+
+        Parameters
+        ----------
+        x, y, z : array_like
+            Coordinates, metres (broadcast together, e.g. a block's 1-D axes).
+
+        Returns
+        -------
+        ndarray, float64, the broadcast shape
+            Exact distance outside, 0 on the surface, minus the exact depth inside.
+        """
+        X, Y, Z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
+        P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=-1)
+        d = box_distances(self._solid, P)
+        on = np.nonzero(d == 0.0)[0]
+        if len(on):
+            g = self.grid
+            vox = np.floor((P[on] - g.origin) / g.resolution).astype(np.int64)
+            inner = on[self.contains_voxels(vox)]
+            if len(inner):
+                d[inner] = -box_distances(self._shell_set(), P[inner])
+        return d.reshape(X.shape)
+
+    def to_spec(self) -> dict[str, Any]:
+        """A plain description (``type: sensed_voxels``, grid origin and resolution, the voxel rows).
+
+        Not a scenario obstacle type: exports and reports read it; a scenario lists boxes.
+        """
+        g = self.grid
+        return {"type": self.kind, "origin": [float(v) for v in g.origin],
+                "resolution": [float(v) for v in g.resolution], "voxels": self.voxels.tolist()}
+
+    def mesh(self, segments: int | None = None) -> Mesh:
+        """The exposed faces of the cubes as triangles (``segments`` is ignored).
+
+        Returns
+        -------
+        vertices : ndarray, (4F, 3)
+        triangles : ndarray, int64 (2F, 3)
+        """
+        verts, tris = [], []
+        res = self.grid.resolution
+        n0 = 0
+        for f in _FACES:
+            exposed = self.voxels[~self.contains_voxels(self.voxels + f)]
+            if len(exposed) == 0:
+                continue
+            a = int(np.nonzero(f)[0][0])
+            b, c = [ax for ax in range(3) if ax != a]
+            base = self.grid.origin + exposed * res
+            base[:, a] += res[a] if f[a] > 0 else 0.0
+            corners = np.zeros((len(exposed), 4, 3))
+            for m, (u, v) in enumerate(((0, 0), (1, 0), (1, 1), (0, 1))):
+                corners[:, m] = base
+                corners[:, m, b] += u * res[b]
+                corners[:, m, c] += v * res[c]
+            idx = n0 + 4 * np.arange(len(exposed))[:, None]
+            tris.append(np.concatenate([idx + np.array([0, 1, 2]), idx + np.array([0, 2, 3])]))
+            verts.append(corners.reshape(-1, 3))
+            n0 += 4 * len(exposed)
+        if not verts:
+            return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64)
+        return np.concatenate(verts), np.concatenate(tris).astype(np.int64)
+
+    def describe(self) -> str:
+        """One line: how many voxels, their size and box, metres."""
+        lo, hi = self.aabb()
+        return (f"sensed voxels: {len(self.voxels)} of {fmt_point(self.grid.resolution)} m, "
+                f"box {fmt_point(lo)} .. {fmt_point(hi)} m")
+
+    def volume_m3(self) -> float:
+        """Volume, cubic metres (voxel count x voxel volume)."""
+        return float(len(self.voxels) * np.prod(self.grid.resolution))
+
+    def __len__(self) -> int:
+        return len(self.voxels)
