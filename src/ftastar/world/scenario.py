@@ -23,6 +23,7 @@ from ..errors import InputError
 from ..formatting import clip_message
 from ..schema_checks import positive_sizes
 from ..yaml_io import load_yaml_file
+from .geo_spec import GEO_TYPES, CircleSpec, HazardSpec, PolygonSpec
 
 Vec3 = tuple[float, float, float]
 Vec2 = tuple[float, float]
@@ -93,7 +94,8 @@ class EllipsoidSpec(_Strict):
         return v
 
 
-ObstacleSpec = Annotated[SphereSpec | BoxSpec | CylinderSpec | EllipsoidSpec, Field(discriminator="type")]
+ObstacleSpec = Annotated[SphereSpec | BoxSpec | CylinderSpec | EllipsoidSpec | PolygonSpec | CircleSpec | HazardSpec,
+                         Field(discriminator="type")]
 
 
 class TerrainSpec(_Strict):
@@ -170,6 +172,62 @@ class WorldSpec(_Strict):
         return r if isinstance(r, tuple) else (r, r, r)
 
 
+class TruthSpec(_Strict):
+    """The real world beside ``world:`` (the vehicle's prior map); :mod:`ftastar.world.truth` builds it.
+
+    Defined here, next to the obstacle and terrain specs it reuses (``world.truth`` imports this
+    module, so the schema cannot live there without an import cycle); re-exported as
+    ``ftastar.world.truth.TruthSpec``.  ``obstacles`` are the real obstacles (same specs as
+    ``world.obstacles``); ``terrain`` the real seabed (None: the prior's); ``currents`` the real
+    currents (None: the prior's).  ``size``/``origin``/``resolution`` may be given only equal to the
+    prior's: the truth is the same area at the same resolution (docs/replanning-maps.md).
+    """
+
+    obstacles: list[ObstacleSpec] = Field(default_factory=list)
+    terrain: TerrainSpec | None = None
+    currents: CurrentsValue | None = None
+    size: Vec3 | None = None
+    origin: Vec3 | None = None
+    resolution: float | Vec3 | None = None
+    _c = field_validator("size", "origin", "resolution")(_finite)
+
+
+def _same(a, b) -> bool:
+    return len(a) == len(b) and all(abs(float(x) - float(y)) <= 1e-9 * max(1.0, abs(float(x))) for x, y in zip(a, b))
+
+
+def check_truth_grid(world: WorldSpec, truth: TruthSpec) -> None:
+    """Refuse a ``truth:`` whose size, origin or resolution differs from the prior ``world:``'s.
+
+    Raises
+    ------
+    InputError
+        ``truth.size`` / ``truth.origin`` / ``truth.resolution``: what the prior has and what was given.
+    """
+    res = truth.resolution
+    checks = [("size", truth.size, world.size),
+              ("origin", truth.origin, world.origin),
+              ("resolution", None if res is None else (res if isinstance(res, tuple) else (res, res, res)),
+               world.resolution_xyz)]
+    for key, got, want in checks:
+        if got is None:
+            continue
+        if want is None:  # only size: the prior's voxel map or seabed sets its extent
+            raise InputError("truth.size", "not used here: the prior's voxel map or terrain sets the extent (the truth "
+                                           "is the same area at the same resolution); remove it")
+        if _same(got, want):
+            continue
+        shown = want if key != "resolution" else world.resolution
+        raise InputError(f"truth.{key}", f"must match world.{key} {_listed(shown)} (the truth is the same area at "
+                                         f"the same resolution); got {_listed(getattr(truth, key))}")
+
+
+def _listed(v) -> str:
+    if v is None:
+        return "(not given)"
+    return "[" + ", ".join(f"{float(x):g}" for x in v) + "]" if isinstance(v, tuple) else f"{float(v):g}"
+
+
 class VehicleSpec(BaseModel):
     """Vehicle selection and overrides.  ``model`` picks a vehicle; other keys
     override its parameters (validated by the vehicle factory)."""
@@ -181,6 +239,16 @@ class VehicleSpec(BaseModel):
     # planning margins on the derived limits, so the autopilot keeps authority in reserve
     turn_radius_margin: float = Field(default=1.25, ge=1.0)
     pitch_margin: float = Field(default=0.8, gt=0, le=1.0)
+
+
+class DatumSpec(_Strict):
+    """The local origin's geographic position (docs/frames.md): ``lat``, ``lon`` degrees (WGS84);
+    ``surface_z_m`` the local z of the sea surface (default: the world's top face)."""
+
+    lat: float = Field(gt=-90, lt=90)
+    lon: float = Field(ge=-180, le=360)
+    surface_z_m: float | None = None
+    _c = field_validator("lat", "lon", "surface_z_m")(_finite)
 
 
 class PlannerSpec(BaseModel):
@@ -206,6 +274,10 @@ class Scenario(_Strict):
     currents: CurrentsValue | None = None
     #: ISO 8601 UTC departure time (sets a tide's phase, picks the slice of time-varying data)
     departure_time: str | None = None
+    #: geographic position of the local origin (ftastar.world.frames); null: none (or the terrain's)
+    datum: DatumSpec | None = None
+    #: the real world (obstacles, seabed, currents) when it differs from ``world:`` (the prior); null: the prior is right
+    truth: TruthSpec | None = None
     source_path: str | None = Field(default=None, exclude=True)
     _c = field_validator("start", "goal", "start_latlon", "goal_latlon")(_finite)
     _t = field_validator("departure_time")(check_departure_time)
@@ -224,12 +296,18 @@ class Scenario(_Strict):
                 raise ValueError(f"'{which}' ([x, y, z] metres) is required")
         return self
 
+    @model_validator(mode="after")
+    def _truth_grid(self):
+        if self.truth is not None:
+            check_truth_grid(self.world, self.truth)
+        return self
+
     @model_serializer(mode="wrap")
     def _drop_still_water(self, handler):
-        """Unset ``currents``/``departure_time`` are left out of dumps: older files and hashes stay the same."""
+        """Unset ``currents``/``departure_time``/``truth`` are left out of dumps: older files and hashes stay the same."""
         d = handler(self)
         if isinstance(d, dict):
-            for k in ("currents", "departure_time"):
+            for k in ("currents", "departure_time", "datum", "truth"):
                 if d.get(k) is None:
                     d.pop(k, None)
         return d
@@ -247,11 +325,11 @@ class Scenario(_Strict):
 # ------------------------------------------------------------------ loading
 def _loc(loc: tuple) -> str:
     out = ""
-    currents = bool(loc) and loc[0] == "currents"
+    currents = bool(loc) and (loc[0] == "currents" or tuple(loc[:2]) == ("truth", "currents"))
     for part in loc:
         if isinstance(part, int):
             out += f"[{part}]"
-        elif part in ("sphere", "box", "cylinder", "ellipsoid", "float", "tuple[float, float, float]"):
+        elif part in ("sphere", "box", "cylinder", "ellipsoid", "float", "tuple[float, float, float]", *GEO_TYPES):
             continue  # discriminator / union branch names are noise
         elif currents and part in BRANCH_NAMES:
             continue
@@ -262,18 +340,22 @@ def _loc(loc: tuple) -> str:
 
 def _format_validation(err: ValidationError) -> InputError:
     e = err.errors()[0]
+    raised = (e.get("ctx") or {}).get("error")
+    if isinstance(raised, InputError):  # a validator that names its own field (truth.size)
+        return raised
     field = _loc(e["loc"])
     msg = e["msg"].removeprefix("Value error, ")
     if e["type"] == "extra_forbidden":
         msg = "unknown key"
-    elif e["type"] == "union_tag_invalid" and field.startswith("currents"):
+    elif e["type"] == "union_tag_invalid" and field.startswith(("currents", "truth.currents")):
         msg = f"unknown current type {e.get('input', {}).get('type')!r}; allowed: {', '.join(CURRENT_TYPES)}"
-    elif e["type"] == "union_tag_not_found" and field.startswith("currents"):
+    elif e["type"] == "union_tag_not_found" and field.startswith(("currents", "truth.currents")):
         msg = f"missing 'type' ({', '.join(CURRENT_TYPES)})"
     elif e["type"] == "union_tag_invalid":
-        msg = f"unknown obstacle type {e.get('input', {}).get('type')!r}; allowed: sphere, box, cylinder, ellipsoid"
+        msg = (f"unknown obstacle type {e.get('input', {}).get('type')!r}; allowed: sphere, box, cylinder, ellipsoid, "
+               + ", ".join(GEO_TYPES))
     elif e["type"] == "union_tag_not_found":
-        msg = "missing 'type' (sphere, box, cylinder or ellipsoid)"
+        msg = "missing 'type' (sphere, box, cylinder, ellipsoid, " + ", ".join(GEO_TYPES) + ")"
     elif e["type"] == "missing":
         msg = "required key is missing"
     if "input" in e and e["type"] not in ("extra_forbidden", "missing", "union_tag_invalid") and not isinstance(e["input"], dict):
