@@ -378,6 +378,7 @@ class SafetyField:
             self._slot = np.full(n_blocks, FIELD_UNFILLED, dtype=np.int32)
             self._data = np.zeros(0, dtype=np.float32)
             self._used = 0
+            self._free = np.zeros(0, dtype=np.int32)  # slots released by invalidate_box, reused first
             self._view = FieldView(self._slot, self._data, need_array())
         self.build_s = time.perf_counter() - t0
 
@@ -486,16 +487,58 @@ class SafetyField:
         k = int(store.sum())
         if k:
             bv = e**3
-            need = (self._used + k) * bv
+            reuse = self._free[:k]
+            self._free = self._free[len(reuse):]
+            k_new = k - len(reuse)
+            need = (self._used + k_new) * bv
             if need > len(self._data):
                 grown = np.zeros(max(need, 2 * len(self._data)), dtype=np.float32)
                 grown[: self._used * bv] = self._data[: self._used * bv]
                 self._data = grown
-            slots = np.arange(self._used, self._used + k, dtype=np.int32)
+            slots = np.concatenate([reuse, np.arange(self._used, self._used + k_new, dtype=np.int32)])
             self._data.reshape(-1, bv)[slots] = blocks[store]
             self._slot[bids[store]] = slots
-            self._used += k
+            self._used += k_new
             self.stats["filled_blocks"] += k
+
+    def invalidate_box(self, lo_vox, hi_vox) -> int:
+        """After the world's obstacles changed: forget the field over the voxel box ``lo .. hi - 1``.
+
+        The hook of :func:`ftastar.world.update.apply_map_change`.  The field's sources are
+        re-read from the world; a sparse field sets the blocks meeting the box back to
+        unfilled (their slots are reused by the next fills) and a search fills them again on
+        demand; a dense field recomputes the box at once, exactly as a fresh build would.
+        Returns the number of blocks reset (1 for a dense field).
+        """
+        lo = np.maximum(np.asarray(lo_vox, dtype=np.int64), 0)
+        hi = np.minimum(np.asarray(hi_vox, dtype=np.int64), np.asarray(self.world.grid.shape, dtype=np.int64))
+        self._occ = self.world.occupancy
+        if np.any(hi <= lo):
+            return 0
+        if self._occ.nblocks == (1, 1, 1):
+            assert self._dense is not None
+            win = np.zeros(tuple(int(v) for v in hi - lo), dtype=np.float32)
+            _accumulate_window(self.world, self.params, self.sigma_eff_m, self.cutoff_m, win, (lo, hi),
+                               None, self.motion)
+            self._dense[lo[0] + 1:hi[0] + 1, lo[1] + 1:hi[1] + 1, lo[2] + 1:hi[2] + 1] = win
+            return 1
+        self._sources = _field_sources(self.world)
+        self._ranges = []
+        for ob in self._sources:
+            a, b = ob.aabb()
+            self._ranges.append(voxel_range(self.world.grid, a - self.cutoff_m, b + self.cutoff_m))
+        e = np.asarray(self._occ.block, dtype=np.int64)
+        b_lo = (lo + 1) // e
+        b_hi = hi // e + 1  # the block of tiled coordinate hi (voxel hi - 1)
+        nb = self._occ.nblocks
+        sub = self._slot.reshape(nb)[b_lo[0]:b_hi[0], b_lo[1]:b_hi[1], b_lo[2]:b_hi[2]]
+        freed = sub[sub >= 0]
+        self._free = np.concatenate([self._free, freed.astype(np.int32)])
+        n = int(sub.size)
+        sub[...] = FIELD_UNFILLED
+        self._dense = None  # a dense copy of a sparse field is rebuilt on next use
+        self._view = FieldView(self._slot, self._data, self._view.need)
+        return n
 
     def fill_all(self) -> None:
         """Fill every block (e.g. before a pass that reads the whole field)."""
