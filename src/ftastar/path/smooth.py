@@ -3,7 +3,8 @@
 Each pair of consecutive waypoints is joined by the shortest 3D Dubins path
 (horizontal turning radius and pitch limit of the vehicle, :mod:`.dubins3d`);
 the heading at an interior waypoint bisects the horizontal directions of its two
-segments, the start and goal headings follow the first and last segment.  The
+segments, the start and goal headings follow the first and last segment unless
+they are given (a fixed start heading: the vehicle's, when it replans).  The
 paper stays in the plane (eq. 28-35 are the 2D tangent construction); its world
 is 3D, so we climb with the Dubins-airplane decomposition.
 
@@ -90,7 +91,8 @@ def relax_climbs(world, W: np.ndarray, pitch_max_rad: float, slack: float = 0.95
 
 def dubins_smooth(world, waypoints_m, raw_m, raw_index, rho_m: float, pitch_max_rad: float,
                   step_m: float = 0.5, max_refinements: int = 400, model: str = "vana_owen",
-                  max_radius_factor: float = 4.0) -> SmoothResult:
+                  max_radius_factor: float = 4.0, start_heading_rad: float | None = None,
+                  goal_heading_rad: float | None = None) -> SmoothResult:
     """Join pruned waypoints with 3D Dubins pieces; refine until collision-free.
 
     Parameters
@@ -106,6 +108,11 @@ def dubins_smooth(world, waypoints_m, raw_m, raw_index, rho_m: float, pitch_max_
     max_radius_factor : float
         Bound of a climbing piece's horizontal radius, in units of ``rho``
         (keeps climbs as compact helices rather than huge circles).
+    start_heading_rad, goal_heading_rad : float, optional
+        Fixed headings (rad, from +x counter-clockwise) of the first and last pose: the
+        path leaves the start tangent to ``start_heading_rad`` (a vehicle replanning from
+        where it is and where it points) and arrives along ``goal_heading_rad``; None: the
+        first / last segment's direction.
     """
     W0 = np.atleast_2d(np.asarray(waypoints_m, dtype=np.float64))
     if len(W0) == 0:
@@ -132,6 +139,10 @@ def dubins_smooth(world, waypoints_m, raw_m, raw_index, rho_m: float, pitch_max_
     while True:
         Wa = np.asarray(W)
         H = waypoint_headings(Wa)
+        if start_heading_rad is not None:
+            H[0] = float(start_heading_rad)
+        if goal_heading_rad is not None:
+            H[-1] = float(goal_heading_rad)
         bad = None
         pieces = []
         for i in range(len(W) - 1):

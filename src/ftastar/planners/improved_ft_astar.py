@@ -169,7 +169,9 @@ class ImprovedFTAStarPlanner(Configurable):
             k = 1.0 + c_path / speed
             for rho_ground in dict.fromkeys((rho, rho * k, rho * k * k)):
                 sm = dubins_smooth(problem.world, pruned, raw, keep, rho_ground, pitch, self.sample_step_m,
-                                   self.max_refinements, self.dubins_model)
+                                   self.max_refinements, self.dubins_model,
+                                   start_heading_rad=problem.start_heading_rad,
+                                   goal_heading_rad=problem.goal_heading_rad)
                 if sm.ok and problem.current is not None:
                     # rho is a water-frame limit: the smoothed ground track must not ask for more in the current
                     turns = water_frame_turns(sm.samples[:, :3], problem.current, speed, rho)

@@ -29,6 +29,9 @@ from .space import CostModel
 #: Expansions per compiled call (signals are delivered between calls).
 CHUNK_EXPANSIONS = 1 << 16
 
+#: Expansions per compiled call when a deadline is given (a few milliseconds).
+DEADLINE_CHUNK = 1 << 12
+
 #: Bytes of D* Lite state per voxel of a slot (g, rhs float64; version uint32).
 STATE_BYTES_PER_VOXEL = 20
 
@@ -199,11 +202,14 @@ class DStarLite:
         return ""
 
     # ------------------------------------------------------------------ queries
-    def compute(self, start_vox, max_expansions: int | None = None) -> DStarResult:
+    def compute(self, start_vox, max_expansions: int | None = None, deadline_s: float | None = None) -> DStarResult:
         """Plan (first call) or repair (later calls) from ``start_vox`` to the goal.
 
         "No path" is a normal result (``cost == inf``, status ``"no_path"``).  The start
         moving since the last call adds the heuristic distance it moved to ``km``.
+        ``deadline_s`` (a ``time.perf_counter()`` value) stops the search between chunks of
+        expansions with status ``"limit"`` (reason ``"time"``); the state stays valid and the
+        next call continues.
         """
         t0 = time.perf_counter()
         start_t = np.asarray(start_vox, dtype=np.int64).reshape(3) + 1
@@ -219,13 +225,17 @@ class DStarLite:
         occ = self.world.occupancy
         gt = self.goal + 1
         reason = ""
+        chunk = CHUNK_EXPANSIONS if deadline_s is None else DEADLINE_CHUNK
         while True:
+            if deadline_s is not None and time.perf_counter() > deadline_s:
+                reason = "time"
+                break
             fld = self._view()
             with deferred_signals():
                 st, *heap = D.dstar_compute(occ, fld, self.use_field, *start_t, *gt, self.deltas, self.lengths,
                                             self.boxmask, int(self.cost.mode), self.params, self.hw, self.km,
                                             self._sslot, self._alloc, self._g, self._rhs, self._ver, *self._heap,
-                                            self._cnt, limit, CHUNK_EXPANSIONS)
+                                            self._cnt, limit, chunk)
             self._heap = tuple(heap)
             if st == K.ST_MORE:
                 continue
@@ -272,6 +282,9 @@ class DStarLite:
         start_t = np.asarray(start_vox, dtype=np.int64).reshape(3) + 1
         if not self._started:
             return 0
+        if self.use_field and self.world.caches.safety_field is not self.source:
+            raise ValueError("the world's cached safety field is no longer this search's: the map update reset "
+                             "another field, so this search's field values are stale")
         self._move_start(start_t)
         lo = np.asarray(change.field_lo_vox if self.use_field else change.occ_lo_vox, dtype=np.int64)
         hi = np.asarray(change.field_hi_vox if self.use_field else change.occ_hi_vox, dtype=np.int64)
