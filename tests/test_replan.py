@@ -72,7 +72,8 @@ def test_improved_ft_astar_replan_starts_tangent_to_the_heading():
     chord = math.atan2(d[1], d[0])  # a 0.5 m chord of an arc of radius >= rho turns by <= 0.5 / (2 rho)
     assert _heading_error_deg(float(res.headings_rad[0]), heading) < 1e-6
     assert _heading_error_deg(chord, heading) < 1.0 + math.degrees(0.5 / (2 * setup.limits.turning_radius_m))
-    assert res.stats["incremental"] is True and "risk" in res.stats["replan_search"]
+    # the paper's own eq. 20 (w_dist = 0) has no incremental form: its greedy search runs from scratch
+    assert res.stats["incremental"] is False and "w_dist = 0" in res.stats["incremental_fallback"]
 
 
 def test_improved_ft_astar_honours_the_start_heading():

@@ -18,9 +18,11 @@ Which cost the grid search optimises (``stats["replan_search"]``):
 * ``improved-ft-astar``: with ``search: risk`` that cost; with ``search: paper`` and
   ``w_dist > 0`` eq. 20's edge cost ``w_pot A E(v) + w_dist L`` with the consistent
   heuristic ``w_dist x distance`` (eq. 23's is not consistent); with the paper's own
-  ``w_dist = 0`` eq. 20 has zero-cost edges in open water, so no heuristic can guide an
-  exact search and the replanner uses the planner's risk-weighted search instead (its own
-  fallback search, same ``lam`` and ``field``) and says so.
+  ``w_dist = 0`` eq. 20 has zero-cost edges in open water, so no consistent heuristic can
+  guide an exact search: the planner's own greedy search (eq. 20-26, thousands of
+  expansions on paper-10) runs from scratch on the updated map, then its pruning and
+  smoothing; its risk-weighted and kinodynamic fallbacks do not run inside a replan (they
+  can take seconds); a path that cannot be smoothed is status ``failed`` with the reason.
 * any other planner (or an ``objective`` other than distance): planned from scratch with
   its own ``plan``; ``stats["incremental_fallback"]`` says why.
 
@@ -128,7 +130,9 @@ class Replanner:
                 params = np.zeros(12)
                 params[0], params[1] = s.w_pot * s.amplitude, s.w_dist
                 return CostModel(mode=COST_PAPER, node_cost=f, params=params), "paper", ""
-            return self._risk(p.risk_searcher), "risk (eq. 20 with w_dist = 0 has zero-cost edges)", ""
+            return None, "paper", ("eq. 20 with w_dist = 0 has zero-cost edges in open water: no consistent heuristic "
+                                   "guides an exact incremental search; the planner's own (greedy) search runs from "
+                                   "scratch")
         return None, "", f"planner {self.name!r} has no grid cost D* Lite can run"
 
     def _risk(self, searcher) -> CostModel:
@@ -186,11 +190,11 @@ class Replanner:
             stats["start_moved_m"] = float(dist)
             stats["start_note"] = "the vehicle's voxel is blocked in the updated map; planned from the nearest free voxel"
         problem = self._problem_at(start, heading_rad)
-        if self.cost is None or not self.incremental:
-            if self.cost is None:
-                stats["incremental_fallback"] = self.fallback
-                res = self.planner.plan(problem)
-                return self._done(res, t0, stats, res.expanded_nodes, res.search_time_s, False)
+        if self.cost is None:
+            stats["incremental_fallback"] = self.fallback
+            p = self.planner
+            res = p._plan_with(p.searcher, problem, "paper") if self.name == "improved-ft-astar" else p.plan(problem)
+            return self._done(res, t0, stats, res.expanded_nodes, res.search_time_s, False)
         s_vox = world.grid.world_to_voxel(start[None])[0]
         if self.incremental:
             if self.dstar is None:

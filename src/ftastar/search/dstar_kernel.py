@@ -274,6 +274,7 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, 
         _pop(hk1, hk2, hn, hv, cnt)
         ver[ui] = 0
         over = g[ui] > rhs[ui]
+        g_old = g[ui]
         if over:
             g[ui] = rhs[ui]
         else:
@@ -308,6 +309,10 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, 
                 else:
                     continue
             else:
+                # only a predecessor whose rhs came through u (the same expression, so exactly equal) changes
+                if m < deltas.shape[0] and g_old < INF and rhs[pi] != edge_cost(
+                        cost_mode, params, lengths[m], _field(fld, use_field, bv, pb, pl), eu) + g_old:
+                    continue
                 rhs[pi] = compute_rhs(occ, fld, use_field, sslot, g, bv, deltas, lengths, boxmask, cost_mode, params,
                                       px, py, pz)
             mp = min(g[pi], rhs[pi])
