@@ -50,7 +50,8 @@ class MapChange(NamedTuple):
     blocks_rebuilt : int
         Occupancy blocks recomputed (the dense layout counts as one).
     field_blocks_reset : int
-        Field blocks set back to unfilled (or recomputed, for a dense field).
+        Field blocks updated in place (obstacles appended), set back to unfilled (other changes),
+        or recomputed (a dense field counts as one).
     time_s : float
         Wall time of the update, seconds.
     """
