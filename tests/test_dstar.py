@@ -47,7 +47,8 @@ def dijkstra_cost(world, field, mode, start, goal):
                 for a in range(min(0, di), max(0, di) + 1):
                     for b in range(min(0, dj), max(0, dj) + 1):
                         for c in range(min(0, dk), max(0, dk) + 1):
-                            ok &= ~blocked[1 + a:shape[0] - 1 + a, 1 + b:shape[1] - 1 + b, 1 + c:shape[2] - 1 + c]
+                            nx, ny, nz = shape
+                            ok &= ~blocked[1 + a:nx - 1 + a, 1 + b:ny - 1 + b, 1 + c:nz - 1 + c]
                 u = idx[inner][ok]
                 v = idx[1 + di:shape[0] - 1 + di, 1 + dj:shape[1] - 1 + dj, 1 + dk:shape[2] - 1 + dk][ok]
                 length = float(np.sqrt(di * di + dj * dj + dk * dk))
@@ -55,7 +56,8 @@ def dijkstra_cost(world, field, mode, start, goal):
                 ev = E.reshape(-1)[v].astype(np.float64)
                 rows.append(u)
                 cols.append(v)
-                w.append(np.broadcast_to(_edge_cost(mode, length, eu, ev), u.shape) + 1e-300)  # explicit zero weights would vanish
+                # + 1e-300: an explicit zero weight would vanish from the sparse matrix
+                w.append(np.broadcast_to(_edge_cost(mode, length, eu, ev), u.shape) + 1e-300)
     g = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(blocked.size,) * 2).tocsr()
     s = int(np.ravel_multi_index(tuple(np.asarray(start) + 1), shape))
     t = int(np.ravel_multi_index(tuple(np.asarray(goal) + 1), shape))

@@ -47,11 +47,10 @@ def test_replan_after_an_obstacle_is_valid_and_agrees(replans):
         assert first.found and res.found, res.message
         assert res.stats["incremental"] is incremental
         assert setup.world.polyline_free(res.samples)
-    assert not replans[True][0].world.polyline_free(replans[True][1].samples)  # the old route meets the obstacle
-    for incremental, (setup, first, res, pos) in replans.items():
         assert np.allclose(res.samples[0], pos)
         for k in ("replan_time_s", "search_time_s", "expansions"):
             assert k in res.stats
+    assert not replans[True][0].world.polyline_free(replans[True][1].samples)  # the old route meets the obstacle
     assert replans[True][2].stats["grid_cost"] == pytest.approx(replans[False][2].stats["grid_cost"], abs=1e-9)
 
 

@@ -231,7 +231,8 @@ class Replanner:
 
     def _done(self, res: PlanResult, t0: float, stats: dict, expansions: int, search_s: float,
               incremental: bool) -> PlanResult:
-        if res.found and len(res.samples) and not self.world.polyline_free(res.samples):
+        samples = res.samples if res.samples is not None else np.empty((0, 3))
+        if res.found and len(samples) and not self.world.polyline_free(samples):
             res.status = "failed"
             res.message = "the replanned path touches a blocked voxel of the updated map"
         dt = time.perf_counter() - t0

@@ -39,6 +39,11 @@ STATE_BYTES_PER_VOXEL = 20
 SUPPORTED_COSTS = (K.COST_DISTANCE, K.COST_RISK, K.COST_PAPER)
 
 
+def _ints(t) -> tuple[int, int, int]:
+    """Three tiled coordinates as Python ints (the compiled functions take them as scalars)."""
+    return int(t[0]), int(t[1]), int(t[2])
+
+
 class DStarResult(NamedTuple):
     """One :meth:`DStarLite.compute`.
 
@@ -232,7 +237,7 @@ class DStarLite:
                 break
             fld = self._view()
             with deferred_signals():
-                st, *heap = D.dstar_compute(occ, fld, self.use_field, *start_t, *gt, self.deltas, self.lengths,
+                st, *heap = D.dstar_compute(occ, fld, self.use_field, *_ints(start_t), *_ints(gt), self.deltas, self.lengths,
                                             self.boxmask, int(self.cost.mode), self.params, self.hw, self.km,
                                             self._sslot, self._alloc, self._g, self._rhs, self._ver, *self._heap,
                                             self._cnt, limit, chunk)
@@ -259,7 +264,7 @@ class DStarLite:
             return DStarResult(np.inf, np.empty((0, 3), np.int64), expanded, time.perf_counter() - t0, "limit", reason,
                                fill_s)
         fld = self._view()
-        tiled, cost = D.dstar_path(occ, fld, self.use_field, *start_t, *gt, self.deltas, self.lengths, self.boxmask,
+        tiled, cost = D.dstar_path(occ, fld, self.use_field, *_ints(start_t), *_ints(gt), self.deltas, self.lengths, self.boxmask,
                                    int(self.cost.mode), self.params, self._sslot, self._g, self._rhs,
                                    int(4 * np.sum(self.world.grid.shape)) + 16)
         self._check_reads(fld)
@@ -308,8 +313,8 @@ class DStarLite:
                 self.source.fill_blocks(bids)
         fld = self._view()
         gt = self.goal + 1
-        *heap, n = D.dstar_update_box(occ, fld, self.use_field, *start_t, *gt, lo_t, hi_t, self.deltas, self.lengths,
-                                      self.boxmask, int(self.cost.mode), self.params, self.hw, self.km, self._sslot,
+        *heap, n = D.dstar_update_box(occ, fld, self.use_field, *_ints(start_t), *_ints(gt), lo_t, hi_t, self.deltas,
+                                      self.lengths, self.boxmask, int(self.cost.mode), self.params, self.hw, self.km, self._sslot,
                                       self._g, self._rhs, self._ver, *self._heap, self._cnt)
         self._heap = tuple(heap)
         self._check_reads(fld)
