@@ -357,6 +357,7 @@ class SafetyField:
         self.cutoff_m = cutoff_distance(params, self.sigma_max_m)
         occ = world.occupancy
         self._occ = occ
+        self._known = list(world.obstacles)  # the obstacles the values were computed from (invalidate_box)
         self._dense: np.ndarray | None = None
         self.stats: dict = {"fill_s": 0.0, "filled_blocks": 0, "evaluated_voxels": 0}
         t0 = time.perf_counter()
@@ -378,6 +379,7 @@ class SafetyField:
             self._slot = np.full(n_blocks, FIELD_UNFILLED, dtype=np.int32)
             self._data = np.zeros(0, dtype=np.float32)
             self._used = 0
+            self._free = np.zeros(0, dtype=np.int32)  # slots released by invalidate_box, reused first
             self._view = FieldView(self._slot, self._data, need_array())
         self.build_s = time.perf_counter() - t0
 
@@ -486,16 +488,29 @@ class SafetyField:
         k = int(store.sum())
         if k:
             bv = e**3
-            need = (self._used + k) * bv
+            reuse = self._free[:k]
+            self._free = self._free[len(reuse):]
+            k_new = k - len(reuse)
+            need = (self._used + k_new) * bv
             if need > len(self._data):
                 grown = np.zeros(max(need, 2 * len(self._data)), dtype=np.float32)
                 grown[: self._used * bv] = self._data[: self._used * bv]
                 self._data = grown
-            slots = np.arange(self._used, self._used + k, dtype=np.int32)
+            slots = np.concatenate([reuse, np.arange(self._used, self._used + k_new, dtype=np.int32)])
             self._data.reshape(-1, bv)[slots] = blocks[store]
             self._slot[bids[store]] = slots
-            self._used += k
+            self._used += k_new
             self.stats["filled_blocks"] += k
+
+    def invalidate_box(self, lo_vox, hi_vox) -> int:
+        """After the world's obstacles changed: bring the field over the voxel box ``lo .. hi - 1`` up to date.
+
+        The hook of :func:`ftastar.world.update.apply_map_change`; see
+        :func:`ftastar.fields.field_update.invalidate_box`.  Returns the blocks updated or reset.
+        """
+        from .field_update import invalidate_box
+
+        return invalidate_box(self, lo_vox, hi_vox, _accumulate_window, _field_sources)
 
     def fill_all(self) -> None:
         """Fill every block (e.g. before a pass that reads the whole field)."""
