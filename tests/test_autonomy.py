@@ -6,12 +6,12 @@ import json
 
 import numpy as np
 import pytest
-from ftastar.world.truth import build_truth_world
 
 from contract import assert_contract, run_cli
 from ftastar.autonomy import ReplanSettings, fly_with_replanning
 from ftastar.pipeline import prepare
 from ftastar.world.scenario import scenario_from_dict
+from ftastar.world.truth import build_truth_world, prior_raw_world
 
 #: the prior chart is empty; the real sea has a wall across the straight route (passable round its ends)
 WALL = {"type": "box", "min": [55.0, 20.0, 0.0], "max": [62.0, 60.0, 20.0]}
@@ -29,11 +29,7 @@ def _scenario(truth_obstacles, name="wall", planner="improved-ft-astar"):
 
 def _fly(sc, **kw):
     setup = prepare(sc)
-    truth = build_truth_world(sc)
-    if truth is None:
-        from ftastar.world.world import build_world
-
-        truth = build_world(sc.world, 0.0, 0.0, False, storage="sparse")
+    truth = build_truth_world(sc) or prior_raw_world(sc)
     return setup, truth, fly_with_replanning(setup, truth, ReplanSettings(**kw))
 
 

@@ -291,6 +291,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     from ..vehicle.loop import prepare_path
     from ..vehicle.report import controller_settings_of
     from ..vehicle.simulate import simulate_tracking
+    from ..world.truth import prior_raw_world
     from ..world.update import apply_map_change
 
     st = settings or ReplanSettings()
@@ -317,6 +318,9 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
 
     sonar = Sonar(spec, seed=st.seed)
     lmap = LogOddsMap(grid)
+    # sensed voxels inside the prior's own (raw) obstacles and seabed are known already: leaving them
+    # out keeps the sensed obstacle small (a sensed seabed is most of what a sonar sees)
+    known = prior_raw_world(setup.scenario).occupancy if st.replan else None
     cloud_at = len(world.obstacles)
     replanner = None
     if st.replan:
@@ -368,7 +372,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 if len(delta.occupied) == 0 and len(delta.freed) == 0:
                     continue
                 t_up = time.perf_counter()
-                world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels())
+                world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels(), exclude=known)
                 pending = _merge(pending, apply_map_change(world, delta.lo_m, delta.hi_m))
                 update_s += time.perf_counter() - t_up
                 if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))) and \

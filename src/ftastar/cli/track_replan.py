@@ -82,7 +82,7 @@ def run_loop(args: argparse.Namespace, params: dict[str, Any]) -> int:
     """Prepare the scenario and its truth, fly the loop, print / write the results."""
     from ..autonomy import ReplanSettings, fly_with_replanning
     from ..pipeline import prepare
-    from ..world.truth import build_truth_world, map_errors
+    from ..world.truth import build_truth_world, map_errors, prior_raw_world
 
     _check(args)
     check_dir_option(args.out, "--out", ("track.json",))
@@ -92,7 +92,7 @@ def run_loop(args: argparse.Namespace, params: dict[str, Any]) -> int:
     base_dir = str(Path(setup.scenario.source_path).parent) if setup.scenario.source_path else None
     truth = build_truth_world(setup.scenario, base_dir=base_dir)
     if truth is None:  # no truth: the prior is right -- the loop still senses and never needs to replan
-        truth = _prior_as_truth(setup, base_dir)
+        truth = prior_raw_world(setup.scenario, base_dir)
     sensor = _sensor(args, setup)
     planner = args.planner[0] if args.planner else None
     settings = ReplanSettings(replan=bool(args.replan), planner=planner, params=params or None,
@@ -148,9 +148,3 @@ def _sensor(args: argparse.Namespace, setup: Any) -> Any:
     if args.sensor is not None:
         value = {"preset": args.sensor, **value}
     return sensor_spec(value)
-
-
-def _prior_as_truth(setup: Any, base_dir: str | None) -> Any:
-    from ..world.world import build_world
-
-    return build_world(setup.scenario.world, 0.0, 0.0, False, base_dir=base_dir, storage="sparse")

@@ -41,6 +41,7 @@ __all__ = [
     "obstacle_anchor",
     "obstacle_dims",
     "obstacle_extent_m",
+    "prior_raw_world",
     "scaled_spec",
     "shifted_spec",
     "truth_as_scenario",
@@ -150,6 +151,16 @@ def _terrain_world_on(spec: WorldSpec, grid: VoxelGrid, base_dir: str | None) ->
     obstacles = [obstacle_from_spec(o) for o in spec.obstacles]
     occ = build_block_occupancy(grid, obstacles, 0.0, terrain, 0.0)
     return World(grid, obstacles, occ, 0.0, None, terrain, {}, storage="sparse", terrain_clearance_m=0.0)
+
+
+def prior_raw_world(scenario: Scenario, base_dir: str | None = None) -> World:
+    """The prior map (``world:``) built raw: no vehicle radius, margin or growth, sparse.
+
+    What the prior says is solid: the sensed voxels it holds already need no new obstacle, and
+    without a ``truth:`` it is the truth (the prior is right).
+    """
+    return build_world(scenario.world, 0.0, 0.0, False, base_dir=_base_dir(scenario, base_dir), with_field=False,
+                       storage="sparse", scenario=scenario)
 
 
 def build_truth_world(scenario: Scenario, base_dir: str | None = None,

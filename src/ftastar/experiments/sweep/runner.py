@@ -148,16 +148,14 @@ def _child_fly(msg: dict, scenario) -> dict:
     from ...autonomy import ReplanSettings, fly_with_replanning
     from ...formatting import jsonable
     from ...pipeline import prepare
-    from ...world.truth import build_truth_world, map_errors
+    from ...world.truth import build_truth_world, map_errors, prior_raw_world
 
     t0 = time.perf_counter()
     c0 = time.process_time()
     setup = prepare(scenario, seed=int(msg["seed"]))
     truth = build_truth_world(scenario)
-    if truth is None:
-        from ...world.world import build_world
-
-        truth = build_world(scenario.world, 0.0, 0.0, False, storage="sparse")
+    if truth is None:  # the prior is right
+        truth = prior_raw_world(scenario)
     flight = fly_with_replanning(setup, truth, ReplanSettings(replan=msg["flight"] == "replan", planner=msg["planner"],
                                                               params=dict(msg["params"]) or None, seed=int(msg["seed"])))
     d = flight.to_dict()
