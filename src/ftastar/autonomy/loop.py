@@ -16,6 +16,7 @@ a real surface (truth clearance of the vehicle's centre below that radius) is a 
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
 from collections.abc import Callable
@@ -24,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from ..errors import InputError
 from ..formatting import fmt_point, json_float
 
 #: Reasons a flight with replanning ends without reaching the goal (besides the tracker's own).
@@ -229,7 +231,12 @@ BUDGET_ESCALATION = (4.0, 16.0)
 
 def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: float, change: Any,
                        budget_s: float) -> Any:
-    """``replanner.replan``; when it stops at its budget, go on with larger budgets (D* Lite keeps its state)."""
+    """``replanner.replan``; when it stops at its budget, go on with larger budgets (D* Lite keeps its state).
+
+    When the fast replan fails otherwise (the smoothing cannot start on the vehicle's heading in a
+    tight spot), the planner's own full ``plan`` from the vehicle's pose runs: for the improved
+    FT-A* that is its risk search and its kinodynamic fallback (flyable by construction).
+    """
     res = replanner.replan(position_m, heading_rad, change)
     try:
         for factor in BUDGET_ESCALATION:
@@ -239,6 +246,17 @@ def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: floa
             res = replanner.replan(position_m, heading_rad, None)
     finally:
         replanner.budget_s = budget_s
+    if res.found or res.status == "limit":
+        return res
+    problem = dataclasses.replace(replanner.problem, start_m=np.asarray(position_m, dtype=np.float64),
+                                  start_heading_rad=float(heading_rad))
+    try:
+        full = replanner.planner.plan(problem)
+    except InputError:  # the vehicle's own voxel is blocked in the updated map: the fast replan's answer stands
+        return res
+    if full.found:
+        full.stats["full_plan_after"] = res.message
+        return full
     return res
 
 
