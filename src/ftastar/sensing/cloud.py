@@ -18,6 +18,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from numba import njit
 
 from ..formatting import fmt_point
 from ..world.grid import VoxelGrid
@@ -109,6 +110,28 @@ class SensedVoxels:
             nb = np.stack([k // (span[1] * span[2]) - 1, (k // span[2]) % span[1] - 1, k % span[2] - 1], axis=-1)
             self._shell = box_set(self.grid.origin, self.grid.resolution, nb)
         return self._shell
+
+    # ------------------------------------------------------------------ fast window test (map updates)
+    def within_window(self, w_lo, w_hi, dist_m: float) -> np.ndarray:
+        """Voxels of the window ``w_lo .. w_hi - 1`` whose centre is within ``dist_m`` of the set (bool).
+
+        The same answer as ``signed_distance(centres) <= dist_m`` (the distance from a voxel centre
+        to a cube of the grid is a function of the integer offset between them), found by stamping
+        each sensed voxel's offset ball into the window instead of measuring every voxel: what a map
+        update asks for after each ping.
+        """
+        w_lo = np.asarray(w_lo, dtype=np.int64)
+        w_hi = np.asarray(w_hi, dtype=np.int64)
+        shape = tuple(int(v) for v in (w_hi - w_lo))
+        out = np.zeros(shape, dtype=bool)
+        if min(shape) <= 0 or len(self.voxels) == 0:
+            return out
+        stamp = _stamp(np.asarray(self.grid.resolution, dtype=np.float64), float(dist_m))
+        reach = np.abs(stamp).max(axis=0)
+        v = self.voxels
+        near = np.all((v >= w_lo - reach) & (v < w_hi + reach), axis=1)
+        _stamp_into(out, v[near] - w_lo, stamp)
+        return out
 
     # ------------------------------------------------------------------ the Obstacle protocol
     @property
@@ -202,3 +225,24 @@ class SensedVoxels:
 
     def __len__(self) -> int:
         return len(self.voxels)
+
+
+def _stamp(res: np.ndarray, dist_m: float) -> np.ndarray:
+    """Integer offsets (S, 3) whose voxel centre lies within ``dist_m`` of the cube at the origin voxel."""
+    n = np.floor(dist_m / res + 0.5).astype(np.int64) + 1
+    axes = [np.arange(-k, k + 1) for k in n]
+    O = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
+    gap = np.maximum(np.abs(O) - 0.5, 0.0) * res
+    return O[np.sqrt((gap * gap).sum(axis=1)) <= dist_m]
+
+
+@njit(cache=True)
+def _stamp_into(out, vox, stamp):
+    nx, ny, nz = out.shape
+    for i in range(vox.shape[0]):
+        for j in range(stamp.shape[0]):
+            a = vox[i, 0] + stamp[j, 0]
+            b = vox[i, 1] + stamp[j, 1]
+            c = vox[i, 2] + stamp[j, 2]
+            if 0 <= a < nx and 0 <= b < ny and 0 <= c < nz:
+                out[a, b, c] = True

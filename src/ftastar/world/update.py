@@ -112,6 +112,10 @@ def _window_blocked(world, w_lo: np.ndarray, w_hi: np.ndarray, inflate_m: float,
     if world.terrain is not None:
         hit |= _terrain_window(world, w_lo, w_hi, raw)
     for ob in world.obstacles:
+        fast = getattr(ob, "within_window", None)
+        if fast is not None:  # a voxel set stamps its offset ball (sensing.SensedVoxels): the same test, cheaper
+            hit |= fast(w_lo, w_hi, inflate_m)
+            continue
         lo, hi = ob.aabb()
         for sl, xs, ys, zs in iter_blocks(world.grid, lo - inflate_m, hi + inflate_m, window=(w_lo, w_hi)):
             h = ob.signed_distance(xs, ys, zs) <= inflate_m
