@@ -14,6 +14,7 @@ from .errors import InputError
 from .formatting import jsonable
 from .metrics import path_metrics
 from .planners import Limits, PlanningProblem, PlanResult, make_planner
+from .world.goal_region import goal_region_of, representative_point
 from .world.scenario import Scenario, load_scenario
 from .world.world import World, build_world
 
@@ -115,12 +116,16 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: in
     world = build_world(sc.world, limits.radius_m, sc.vehicle.safety_margin_m,
                         sc.vehicle.conservative_inflation, base_dir=base_dir, storage=sc.world.storage or "auto")
     terrain: Any = world.terrain
-    start_in, goal_in = (sc.start, sc.goal) if terrain is None else terrain.resolve_endpoints(sc)
+    region = goal_region_of(sc, world)
+    # a goal region: resolve the start alone (the terrain checks a goal point the same way as the start)
+    ends = sc if region is None else sc.model_copy(update={"goal": sc.start, "goal_latlon": sc.start_latlon})
+    start_in, goal_in = (ends.start, ends.goal) if terrain is None else terrain.resolve_endpoints(ends)
     start = world.check_endpoint("start", start_in)
-    goal = world.check_endpoint("goal", goal_in)
+    goal = world.check_endpoint("goal", goal_in) if region is None else representative_point(world, region, start)
     problem = PlanningProblem(world, start, goal, limits, sc.name, seed,
                               None if sc.start_heading_deg is None else math.radians(sc.start_heading_deg),
                               None if sc.goal_heading_deg is None else math.radians(sc.goal_heading_deg))
+    problem.goal_region = region
     problem.current = scenario_current(sc, world, problem)
     if max_memory_bytes is not None:
         world.caches.max_memory_bytes = int(max_memory_bytes)
@@ -160,11 +165,27 @@ def run(setup: Setup, planner_name: str | None = None, params: dict | None = Non
 
     planner = planner_for(setup, planner_name, params)
     result = planner.plan(setup.problem)
+    if setup.problem.goal_region is not None and result.found:
+        note_goal_region(setup.problem, result, bool(getattr(planner, "supports_goal_region", False)))
     metrics = path_metrics(setup.world, result, safety_fn=reference_safety(setup))
     objective = str(result.stats.get("objective", "distance"))
     report_travel(setup.problem, result, objective)
     metrics.update({k: result.stats.get(k) for k in ("objective", "travel_time_s", "energy_j", "max_current_m_s")})
     return result, metrics
+
+
+def note_goal_region(problem: PlanningProblem, result: PlanResult, supported: bool) -> None:
+    """Record in ``result.stats`` where a plan to a goal region ends and how the planner treated the region.
+
+    Grid planners end on the region's cheapest free voxel; the others plan to the
+    representative point (``problem.goal_m``: the free region voxel centre nearest the start).
+    """
+    end = np.asarray(result.samples if len(result.samples) else result.waypoints)[-1]
+    result.stats["goal_reached_m"] = [float(v) for v in end]
+    if not supported:
+        result.stats["goal_region_note"] = (
+            "this planner has no goal set: it planned to the goal region's free voxel centre nearest the start "
+            f"{tuple(round(float(v), 3) for v in problem.goal_m)}")
 
 
 def reference_safety(setup: Setup):
@@ -183,6 +204,13 @@ def reference_field(setup: Setup) -> np.ndarray:
     from .fields import SafetyFieldParams, safety_field
 
     return safety_field(setup.world, SafetyFieldParams(), setup.problem.motion).values
+
+
+def goal_region_json(problem: PlanningProblem, result: PlanResult) -> dict:
+    """``goal_region`` (the spec) and ``goal_reached_m`` (where the path ends) of a plan to a region, else {}."""
+    if problem.goal_region is None:
+        return {}
+    return {"goal_region": problem.goal_region.to_spec(), "goal_reached_m": result.stats.get("goal_reached_m")}
 
 
 def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: bool = True) -> dict:
@@ -206,6 +234,7 @@ def result_json(setup: Setup, result: PlanResult, metrics: dict, with_samples: b
         "planned_speed_m_s": result.stats.get("planned_speed_m_s", setup.limits.cruise_speed_m_s),
         "start": setup.problem.start_m.tolist(),
         "goal": setup.problem.goal_m.tolist(),
+        **goal_region_json(setup.problem, result),
         "world_timings_s": setup.timings,
         "stats": {k: v for k, v in result.stats.items() if not k.startswith("_")},
         "waypoints": result.waypoints.tolist(),

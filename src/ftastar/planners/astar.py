@@ -20,11 +20,14 @@ def voxel_path_to_waypoints(problem: PlanningProblem, voxels: np.ndarray) -> np.
 
     The start lies inside the first voxel and the goal inside the last; the
     segment from either to its neighbour's centre stays within the two voxels'
-    bounding box, which the move rule already requires to be free.
+    bounding box, which the move rule already requires to be free.  With a goal
+    region the path ends on the centre of the goal voxel the search reached
+    (inside the region).
     """
     pts = problem.world.grid.voxel_to_world(voxels)
     pts[0] = problem.start_m
-    pts[-1] = problem.goal_m
+    if problem.goal_region is None:
+        pts[-1] = problem.goal_m
     return pts
 
 
@@ -40,8 +43,11 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
     space = space_for(world, connectivity)
     s = world.grid.world_to_voxel(problem.start_m[None])[0]
     g = world.grid.world_to_voxel(problem.goal_m[None])[0]
-    out = space.search(s, g, cost, max_expansions=max_expansions)
+    goal_set = problem.goal_voxels()
+    out = space.search(s, g, cost, max_expansions=max_expansions, goal_set=goal_set)
     stats = dict(stats or {})
+    if goal_set is not None:
+        stats["goal_voxels"] = goal_set.count
     stats.update(grid_cost=out.cost, connectivity=connectivity, search_blocks=out.blocks_touched,
                  search_state_bytes=out.state_bytes, field_fill_s=out.field_fill_s)
     if travel_plan is not None:
@@ -50,7 +56,8 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
         if out.status == "no_path" and travel_plan is not None:
             msg = no_path_message(problem, travel_plan, out.frontier_m)
         elif out.status == "no_path":
-            msg = "no path: the goal is unreachable from the start"
+            msg = ("no path: the goal is unreachable from the start" if goal_set is None
+                   else "no path: no free voxel of the goal region is reachable from the start")
         elif out.limit_reason == "memory":
             budget = world.caches.max_state_bytes or 0
             cap = world.caches.max_memory_bytes
@@ -63,6 +70,8 @@ def grid_search(problem: PlanningProblem, cost: CostModel, name: str, max_expans
         return PlanResult(name, out.status, expanded_nodes=out.expanded, search_time_s=out.search_time_s,
                           total_time_s=time.perf_counter() - t_start, stats=stats, message=msg)
     wp = voxel_path_to_waypoints(problem, out.voxels)
+    if goal_set is not None:
+        stats["goal_reached_m"] = wp[-1].tolist()
     return PlanResult(name, "found", wp, expanded_nodes=out.expanded, search_time_s=out.search_time_s,
                       total_time_s=time.perf_counter() - t_start, stats=stats)
 
@@ -81,6 +90,8 @@ class AStarPlanner(Configurable):
     """
 
     name = "astar"
+    #: plans to a goal region's cheapest voxel (``PlanningProblem.goal_region``; docs/goal-regions.md)
+    supports_goal_region = True
     params = ParamSet(
         Param("connectivity", "int", 26, "moves: 26 (faces, edges, corners), 18 or 6 (faces)", choices=(6, 18, 26)),
         Param("heuristic", "str", "octile", "octile = exact free-space grid distance; zero = Dijkstra",

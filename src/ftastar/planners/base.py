@@ -68,10 +68,30 @@ class PlanningProblem:
     goal_heading_rad: float | None = None
     #: the water current (:class:`ftastar.currents.CurrentField`, t = 0 at departure); None = still water
     current: Any = None
+    #: a goal region (:class:`ftastar.world.goal_region.GoalRegion`) instead of a goal point; None = point goal.
+    #: ``goal_m`` then holds its representative point (the free region voxel centre nearest the start), which
+    #: planners without goal sets plan to (docs/goal-regions.md)
+    goal_region: Any = None
 
     def __post_init__(self):
         self.start_m = np.asarray(self.start_m, dtype=np.float64)
         self.goal_m = np.asarray(self.goal_m, dtype=np.float64)
+
+    def goal_voxels(self):
+        """The goal region's free voxels (:class:`~ftastar.world.goal_region.GoalVoxels`), None for a point goal.
+
+        Computed on first use and kept (keyed on the region and the world's occupancy).
+        """
+        if self.goal_region is None:
+            return None
+        key = (id(self.goal_region), id(self.world.occupancy))
+        cached = getattr(self, "_goal_voxels", None)
+        if cached is None or cached[0] != key:
+            from ..world.goal_region import goal_voxels
+
+            cached = (key, goal_voxels(self.world, self.goal_region))
+            self._goal_voxels = cached
+        return cached[1]
 
     @property
     def motion(self) -> Motion:

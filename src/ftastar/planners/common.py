@@ -58,6 +58,12 @@ def zero_length_result(problem: PlanningProblem, name: str) -> PlanResult | None
 
     Nothing to search: the vehicle is already there.  A normal result, not an error.
     """
+    region = problem.goal_region
+    if region is not None:
+        if not bool(region.contains(problem.start_m)[0]):
+            return None
+        return PlanResult(name, "found", problem.start_m[None].copy(), message="the start lies inside the goal region",
+                          stats={"goal_reached_m": problem.start_m.tolist()})
     if float(np.linalg.norm(problem.goal_m - problem.start_m)) > 0.0:
         return None
     return PlanResult(name, "found", problem.start_m[None].copy(), message="start and goal are the same point")

@@ -107,6 +107,7 @@ class FTAStarPlanner(Configurable):
     """
 
     name = "ft-astar"
+    supports_goal_region = True
     params = ParamSet(W_POT, W_DIST, AMPLITUDE, FIELD, WEIGHTS, MAX_EXPANSIONS)
 
     def check(self) -> None:
@@ -148,6 +149,7 @@ class FTAStarRiskPlanner(Configurable):
     """
 
     name = "ft-astar-risk"
+    supports_goal_region = True
     params = ParamSet(LAM, RISK_HEURISTIC_WEIGHT, FIELD, MAX_EXPANSIONS, OBJECTIVE, ANY_ANGLE)
 
     def check(self) -> None:

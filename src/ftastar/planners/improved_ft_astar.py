@@ -57,6 +57,8 @@ class ImprovedFTAStarPlanner(Configurable):
     """
 
     name = "improved-ft-astar"
+    #: the grid search ends on the region's cheapest voxel; pruning and smoothing end there, heading free
+    supports_goal_region = True
     params = ParamSet(
         Param("search", "str", "paper", "grid search: paper (FT-A*, eq. 20-26) or risk (risk-weighted, optimal)",
               choices=("paper", "risk")),

@@ -171,14 +171,22 @@ def _ramp(w, near, far, lo, hi):
 
 
 @njit(cache=True, inline="always")
-def _polytope_gauge(x, y, z, gx, gy, gz, res, params, g0):
-    """max over facets a_f . (goal - x): the least cost of the move LP (see COST_TRAVEL)."""
-    dx = (gx - x) * res[0]
-    dy = (gy - y) * res[1]
-    dz = (gz - z) * res[2]
+def _polytope_gauge(x, y, z, gb, res, params, g0):
+    """max over facets of min over the goal box b of a_f . (b - x): the least cost of the move LP (see COST_TRAVEL).
+
+    For a one-voxel box this is the gauge a_f . (goal - x) itself; for a larger box it is a max
+    of affine functions of x whose slopes are facets, so it stays consistent (and admissible:
+    min over b of a max is at least the max of the mins).
+    """
     best = 0.0
     for f in range(int(params[g0])):
         k = g0 + 1 + 3 * f
+        bx = gb[0] if params[k] >= 0.0 else gb[3]
+        by = gb[1] if params[k + 1] >= 0.0 else gb[4]
+        bz = gb[2] if params[k + 2] >= 0.0 else gb[5]
+        dx = (bx - x) * res[0]
+        dy = (by - y) * res[1]
+        dz = (bz - z) * res[2]
         v = params[k] * dx + params[k + 1] * dy + params[k + 2] * dz
         if v > best:
             best = v
@@ -186,10 +194,26 @@ def _polytope_gauge(x, y, z, gx, gy, gz, res, params, g0):
 
 
 @njit(cache=True, inline="always")
-def _heuristic(x, y, z, gx, gy, gz, res, oc, heur_mode, cost_mode, params, e_v):
-    ax = abs(x - gx)
-    ay = abs(y - gy)
-    az = abs(z - gz)
+def _box_gap(x, lo, hi):
+    """Voxel count from x to the interval [lo, hi] (0 inside): |x - g| for a one-voxel goal."""
+    if x < lo:
+        return lo - x
+    if x > hi:
+        return x - hi
+    return 0
+
+
+@njit(cache=True, inline="always")
+def _heuristic(x, y, z, gb, res, oc, heur_mode, cost_mode, params, e_v):
+    """H of node (x, y, z) towards the goal box ``gb`` = [lo_x, lo_y, lo_z, hi_x, hi_y, hi_z] (tiled, inclusive).
+
+    Every distance is taken per axis to the box (min over the box of a metric monotone in each
+    axis' gap), so H is a consistent lower bound of the cost to any goal voxel in the box; a point
+    goal is the one-voxel box and gives the same numbers as before goal sets.
+    """
+    ax = _box_gap(x, gb[0], gb[3])
+    ay = _box_gap(y, gb[1], gb[4])
+    az = _box_gap(z, gb[2], gb[5])
     if cost_mode == COST_PAPER:
         dx = ax * res[0]
         dy = ay * res[1]
@@ -206,7 +230,7 @@ def _heuristic(x, y, z, gx, gy, gz, res, oc, heur_mode, cost_mode, params, e_v):
         scale = params[P_T_HSCALE]
         g0 = P_T_LEVELS + 2 * int(params[P_T_NLEV])
         if params[g0] > 0:
-            return _polytope_gauge(x, y, z, gx, gy, gz, res, params, g0)
+            return _polytope_gauge(x, y, z, gb, res, params, g0)
     if heur_mode == HEUR_OCTILE:
         return scale * _octile(ax, ay, az, oc)
     if heur_mode == HEUR_EUCLIDEAN:
@@ -265,9 +289,10 @@ def _grow(a, n):
 #: Return status of one :func:`astar_kernel` call.
 ST_FOUND, ST_NO_PATH, ST_LIMIT, ST_MORE, ST_NEED_FIELD, ST_NEED_SLOTS, ST_NEED_CURRENT = 1, 0, -1, 2, 3, 4, 5
 
-#: Layout of the int64 search-state vector kept between the calls of one query.
-S_SIZE, S_EXPANDED, S_STARTED = 0, 1, 2
-N_STATE = 3
+#: Layout of the int64 search-state vector kept between the calls of one query
+#: (``S_GOAL``: the goal voxel the search ended on, a node id; -1 until found).
+S_SIZE, S_EXPANDED, S_STARTED, S_GOAL = 0, 1, 2, 3
+N_STATE = 4
 
 #: Layout of the int64 slot-allocation vector: slots in use, slots allocated.
 A_USED, A_CAP = 0, 1
@@ -349,8 +374,9 @@ def astar_kernel(
     occ,  # world.validity.Occupancy: the block store's occupancy
     fld,  # world.validity.FieldView: the node cost field in the same blocks (unused by COST_DISTANCE)
     cur,  # currents.sampling.CurrentView: the current in the same blocks (read by COST_TRAVEL only)
-    start,
-    goal,  # node ids (block * BV + local index)
+    start,  # node id (block * BV + local index)
+    goal_box,  # int64[6] tiled [lo_x, lo_y, lo_z, hi_x, hi_y, hi_z] (inclusive) of the goal set
+    goal_mask,  # uint8[] C order over the goal box: 1 = goal voxel (a point goal: one voxel, [1])
     deltas,  # int64[m, 3] voxel steps
     lengths,  # float64[m] step lengths, metres
     boxmask,  # int64[m] bits of the 27-neighbourhood that must be free
@@ -376,6 +402,9 @@ def astar_kernel(
 ):
     """Run (a part of) one A* query.  Returns (status, goal_cost, heap_k, heap_n).
 
+    The goal is a set of voxels (a region; a point goal is the one-voxel set): the query
+    ends when it pops a goal voxel, whose node id it records in ``state[S_GOAL]``.
+
     status: ``ST_FOUND`` (1), ``ST_NO_PATH`` (0, open list exhausted), ``ST_LIMIT``
     (-1, expansion limit reached), ``ST_MORE`` (2): ``chunk`` expansions done, call
     again with the same arguments (and the returned heap) to continue;
@@ -400,7 +429,9 @@ def astar_kernel(
     n_moves = deltas.shape[0]
     use_cur = cost_mode == COST_TRAVEL
     use_field = cost_mode in (COST_RISK, COST_PAPER) or (use_cur and params[P_LAMBDA] > 0)
-    gx_, gy_, gz_, _, _, _, _, _ = _tiled_coords(occ, goal, bv)
+    gb = goal_box
+    gny = gb[4] - gb[1] + 1
+    gnz = gb[5] - gb[2] + 1
     all27 = (1 << 27) - 1
     _, nby, nbz = occ.nblocks
     multi = occ.slot.shape[0] > 1  # the dense layout is one block: no block arithmetic
@@ -414,11 +445,12 @@ def astar_kernel(
         if use_cur:
             tnode[si] = 0.0
         e0 = V.field_at_block(fld, bv, sb, sl) if use_field else 0.0
-        heap_k[0] = heur_weight * _heuristic(sx, sy, sz, gx_, gy_, gz_, res, oc, heur_mode, cost_mode, params, e0)
+        heap_k[0] = heur_weight * _heuristic(sx, sy, sz, gb, res, oc, heur_mode, cost_mode, params, e0)
         heap_n[0] = start
         state[S_SIZE] = 1
         state[S_EXPANDED] = 0
         state[S_STARTED] = 1
+        state[S_GOAL] = -1
     size = state[S_SIZE]
     expanded = state[S_EXPANDED]
     stop_at = expanded + chunk
@@ -483,9 +515,11 @@ def astar_kernel(
         stamp[ui] = closed_s
         gu = g[ui]
         expanded += 1
-        if u == goal:
+        if (gb[0] <= ux <= gb[3] and gb[1] <= uy <= gb[4] and gb[2] <= uz <= gb[5]
+                and goal_mask[((ux - gb[0]) * gny + (uy - gb[1])) * gnz + (uz - gb[2])] != 0):
             state[S_SIZE] = size
             state[S_EXPANDED] = expanded
+            state[S_GOAL] = u
             return ST_FOUND, gu, heap_k, heap_n
         if expanded >= max_expansions:
             state[S_SIZE] = size
@@ -547,7 +581,7 @@ def astar_kernel(
                 parent[vi] = m
                 if use_cur:
                     tnode[vi] = tu + dt_step
-                hv = heur_weight * _heuristic(vx, vy, vz, gx_, gy_, gz_, res, oc, heur_mode, cost_mode, params, ev)
+                hv = heur_weight * _heuristic(vx, vy, vz, gb, res, oc, heur_mode, cost_mode, params, ev)
                 kv = ng + hv - TIE * ng
                 if size == heap_k.shape[0]:
                     heap_k = _grow(heap_k, 2 * size)

@@ -228,12 +228,29 @@ class GridSearchSpace:
         goal_ijk,
         cost: CostModel | None = None,
         max_expansions: int | None = None,
+        goal_set: Any = None,
     ) -> SearchOutcome:
-        """One A* query between two free voxels."""
+        """One A* query from a free voxel to a free voxel or to a set of voxels.
+
+        Parameters
+        ----------
+        start_ijk, goal_ijk : array_like (3,)
+            Voxel indices.  With ``goal_set``, ``goal_ijk`` only names the point a travel
+            search's "no path" measures its frontier against (None: the set's first voxel).
+        cost : CostModel, optional
+        max_expansions : int, optional
+        goal_set : GoalVoxels, optional
+            A goal region's voxels (:func:`ftastar.world.goal_region.goal_voxels`: ``lo`` (3,)
+            voxel index of ``mask[0, 0, 0]``, ``mask`` a bool box): the search ends on the first
+            goal voxel it pops -- the cheapest one for an admissible, consistent heuristic --
+            and ``voxels[-1]`` is that voxel.  None: the one-voxel set ``{goal_ijk}``.
+        """
         cost = cost or CostModel()
         occ = self.occupancy
         s = self.node_id(start_ijk)
-        gl = self.node_id(goal_ijk)
+        goal_box, goal_mask = self._goal_arrays(goal_ijk, goal_set)
+        if goal_ijk is None:
+            goal_ijk = np.argwhere(np.asarray(goal_set.mask))[0] + np.asarray(goal_set.lo, dtype=np.int64)
         self._next_generation()
         params = np.asarray(cost.params, dtype=np.float64)
         travel = cost.mode == K.COST_TRAVEL
@@ -282,7 +299,7 @@ class GridSearchSpace:
                 # simply abandoned: the next query takes a new generation
                 with deferred_signals():
                     status, goal_cost, hk, hn = K.astar_kernel(
-                        occ, fld, cur, s, gl, self.deltas, self.lengths, self.boxmask, self.loff27, self.loffm,
+                        occ, fld, cur, s, goal_box, goal_mask, self.deltas, self.lengths, self.boxmask, self.loff27, self.loffm,
                         self._octile, int(cost.mode), params, int(cost.heuristic), float(cost.heuristic_weight),
                         self._sslot, self._alloc, self._g, self._stamp, self._parent, self._tnode, self._gen,
                         *self._heap, state, limit, CHUNK_EXPANSIONS,
@@ -318,6 +335,7 @@ class GridSearchSpace:
         expanded = int(state[K.S_EXPANDED])
         frontier = None
         if status == K.ST_FOUND:
+            gl = int(state[K.S_GOAL])
             tiled = K.reconstruct(occ, self._sslot, self._parent, self.deltas, s, gl, int(expanded) + 1)
             voxels = tiled - 1
         else:
@@ -329,6 +347,19 @@ class GridSearchSpace:
         return SearchOutcome(name, float(goal_cost) if status == K.ST_FOUND else float("inf"), int(expanded),
                              voxels, dt, reason, int(self._alloc[K.A_USED]), self.state_bytes + other_bytes(), fill_s,
                              cur_fill_s, frontier)
+
+    @staticmethod
+    def _goal_arrays(goal_ijk, goal_set) -> tuple[np.ndarray, np.ndarray]:
+        """The kernel's goal box (tiled, inclusive) and flat uint8 mask of a point goal or a goal set."""
+        if goal_set is None:
+            t = np.asarray(goal_ijk, dtype=np.int64).reshape(3) + 1
+            return np.concatenate([t, t]), np.ones(1, dtype=np.uint8)
+        mask = np.asarray(goal_set.mask, dtype=bool)
+        if mask.ndim != 3 or not mask.any():
+            raise ValueError("a goal set needs a 3-D mask with at least one goal voxel")
+        t = np.asarray(goal_set.lo, dtype=np.int64).reshape(3) + 1
+        return (np.concatenate([t, t + np.asarray(mask.shape, dtype=np.int64) - 1]),
+                np.ascontiguousarray(mask.astype(np.uint8).ravel()))
 
     def nearest_reached(self, goal_ijk) -> np.ndarray | None:
         """Centre (metres) of the voxel the last query closed nearest to ``goal_ijk``, or None."""

@@ -21,6 +21,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..currents.spec import BRANCH_NAMES, CURRENT_TYPES, CurrentsValue, check_departure_time
 from ..errors import InputError
 from ..formatting import clip_message
+from .goal_region import GoalRegionSpec
 from ..schema_checks import positive_sizes
 from ..yaml_io import load_yaml_file
 
@@ -196,6 +197,8 @@ class Scenario(_Strict):
     goal: Vec3 | None = None
     start_latlon: Vec3 | None = None  # lat (deg), lon (deg), depth (m, positive down)
     goal_latlon: Vec3 | None = None
+    #: a goal region instead of a goal point (sphere, box, polygon; :mod:`ftastar.world.goal_region`)
+    goal_region: GoalRegionSpec | None = None
     #: heading at the start / required heading at the goal, degrees from +x counter-clockwise
     #: (null: free); honoured by the kinodynamic planners (hybrid-ft-astar, ompl-kino:*)
     start_heading_deg: float | None = None
@@ -219,7 +222,11 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _endpoints(self):
-        for which in ("start", "goal"):
+        if self.goal_region is not None:
+            both = [k for k in ("goal", "goal_latlon") if getattr(self, k) is not None]
+            if both:
+                raise ValueError(f"give either '{both[0]}' (a point) or 'goal_region', not both")
+        for which in ("start", "goal") if self.goal_region is None else ("start",):
             if getattr(self, which) is None and getattr(self, which + "_latlon") is None:
                 raise ValueError(f"'{which}' ([x, y, z] metres) is required")
         return self
@@ -229,7 +236,7 @@ class Scenario(_Strict):
         """Unset ``currents``/``departure_time`` are left out of dumps: older files and hashes stay the same."""
         d = handler(self)
         if isinstance(d, dict):
-            for k in ("currents", "departure_time"):
+            for k in ("currents", "departure_time", "goal_region"):
                 if d.get(k) is None:
                     d.pop(k, None)
         return d
