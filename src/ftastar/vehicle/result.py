@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -171,6 +172,8 @@ class TrackResult:
     #: whether the integral LOS (crab-angle compensation) was on
     integral_los: bool = False
     extra: dict = field(default_factory=dict)
+    #: a flight into a goal region: the after-arrival numbers (:class:`ftastar.vehicle.arrival.ArrivalResult`)
+    arrival: Any = None
 
     @property
     def position(self) -> np.ndarray:
@@ -215,4 +218,5 @@ class TrackResult:
             "sim_time_s": json_float(self.t[-1] if len(self.t) else 0.0),
             "lookahead_m": json_float(self.lookahead_m),
             "vehicle": self.vehicle_name,
+            **(self.arrival.to_dict() if self.arrival is not None else {}),
         }

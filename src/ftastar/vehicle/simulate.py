@@ -333,6 +333,11 @@ def simulate_tracking(
     )
 
 
+def checked_current_grid(current, path: np.ndarray, horizon_s: float, margin_m: float = 25.0) -> CurrentGrid | None:
+    """The kernel's current grid for a flight near ``path`` (a field sampled on the path's box), or None."""
+    return _checked_current(current, path, float(horizon_s), margin_m)
+
+
 def _max_speed(current, path: np.ndarray, margin_m: float) -> float:
     """An upper bound of |current| (m/s) near the path: a grid's largest sample (trilinear reads never
     exceed it), a field's :meth:`CurrentField.speed_bound_m_s` over the path's box plus ``margin_m``."""

@@ -1,0 +1,312 @@
+"""Arrival in a goal region: enter along the final heading, slow down, stop and hold; the after-arrival metrics.
+
+A plan to a goal region ends on the region's cheapest voxel, at its boundary
+(docs/goal-regions.md).  The flown vehicle does not stop there: :func:`arrival_leg`
+extends the path straight on along its final direction to a *settle point* inside
+(the point of that ray, within ``cap_m``, farthest from the region's boundary, and
+with a free segment to it), the approach is flown with the normal LOS loop slowing
+down over that leg, and :func:`hold_kernel` then holds the settle point: surge
+commanded by the along-heading position error (reverse thrust allowed), the
+heading held at the leg's heading, the depth held by the heave thrusters, sway held
+at zero when the vehicle has sway thrust (the PX-210 default has none).  The 4-DOF
+model's yaw moment does not depend on speed (eq. 8), so the heading can be held
+at rest; the safety field plays no part in flight.
+
+:func:`arrival_metrics` measures, from the first time the vehicle is inside the
+region over a hold window: ``arrived_in_region`` (inside at the end and never out
+again after entering), ``heading_var_after_arrival_deg2``,
+``position_var_after_arrival_m2`` (the trace of the position covariance) and
+``time_to_region_s``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..currents.base import grid_velocity
+from ..formatting import json_float
+from .guidance import G_KP_U, G_U_D, G_W_LIM, heading_control, heave_control, speed_control, sway_control
+from .model import P_EFF, P_HOTEL, rk4_step, rk4_step_current, saturate_tau
+
+#: the settle point lies at most this far (m) past the end of the path
+SETTLE_CAP_M = 10.0
+#: and at least this far, when the region is that deep along the final heading (m)
+SETTLE_MIN_M = 1.0
+#: length of the hold window the after-arrival metrics are measured over (s)
+HOLD_WINDOW_S = 30.0
+#: position gain of the hold (1/s): commanded surge = gain x along-heading error, clipped
+HOLD_POSITION_GAIN = 0.15
+#: position gain of the depth hold (1/s)
+HOLD_DEPTH_GAIN = 0.3
+
+
+@dataclass(frozen=True)
+class ArrivalLeg:
+    """The straight leg from the end of a plan to the settle point inside the region."""
+
+    points: np.ndarray  # (K, 3) the leg, metres, the path's end first
+    settle_m: np.ndarray  # (3,) the settle point
+    heading_rad: float  # the leg's heading (from +x, counter-clockwise)
+    depth_inside_m: float  # distance of the settle point from the region's boundary
+
+
+def final_direction(path_xyz: np.ndarray, back_m: float) -> np.ndarray:
+    """Unit direction of the path's last ``back_m`` of arc length (a staircase's mean direction, not its last step)."""
+    P = np.asarray(path_xyz, dtype=np.float64).reshape(-1, 3)
+    seg = np.linalg.norm(np.diff(P, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    if s[-1] <= 0.0:
+        return np.array([1.0, 0.0, 0.0])
+    target = max(s[-1] - back_m, 0.0)
+    start = np.array([np.interp(target, s, P[:, a]) for a in range(3)])
+    d = P[-1] - start
+    n = float(np.linalg.norm(d))
+    return d / n if n > 0 else (P[-1] - P[-2]) / max(float(seg[-1]), 1e-12)
+
+
+def arrival_leg(region: Any, world: Any, path_xyz, back_m: float, cap_m: float = SETTLE_CAP_M,
+                step_m: float = 0.5) -> ArrivalLeg:
+    """The settle point: along the path's final direction, within ``cap_m``, farthest inside ``region``.
+
+    Only points reached by a free segment (``world.segment_free``) through the region from
+    the path's end count; when the path does not end inside, the settle point is its end.
+    """
+    P = np.asarray(path_xyz, dtype=np.float64).reshape(-1, 3)
+    end = P[-1]
+    d = final_direction(P, back_m)
+    heading = math.atan2(d[1], d[0]) if math.hypot(d[0], d[1]) > 1e-6 else _last_heading(P)
+    ts = np.arange(0.0, cap_m + 1e-9, step_m)
+    cand = end + ts[:, None] * d
+    inside = np.asarray(region.contains(cand), dtype=bool)
+    n_in = int(np.argmin(inside)) if not inside.all() else len(ts)  # the run of points inside from the end
+    depth = np.asarray(region.depth_inside(cand[:n_in]), dtype=np.float64)
+    best = 0
+    if n_in > 1:
+        order = np.argsort(-depth, kind="stable")
+        for i in order:
+            if ts[i] < min(SETTLE_MIN_M, ts[n_in - 1]) - 1e-9:
+                continue
+            if world is None or bool(world.segment_free(end, cand[i])):
+                best = int(i)
+                break
+    pts = cand[:best + 1]
+    return ArrivalLeg(pts, cand[best].copy(), float(heading), float(depth[best]) if n_in else 0.0)
+
+
+def _last_heading(P: np.ndarray) -> float:
+    for i in range(len(P) - 1, 0, -1):
+        d = P[i] - P[i - 1]
+        if math.hypot(d[0], d[1]) > 1e-6:
+            return math.atan2(d[1], d[0])
+    return 0.0
+
+
+@njit(cache=True)
+def hold_kernel(p, g, x0, target, psi_hold, dt, n_steps, stride, grid, has_current, t0):
+    """Hold ``target`` (x, y, z) at heading ``psi_hold`` from state ``x0`` for ``n_steps`` steps.
+
+    Surge: ``u_d = clip(k (target - position) . heading, -u_max/2, u_max)`` with ``u_max`` the
+    commanded speed; heave: ``w_d = clip(k_z (z_t - z), +-w_lim)``; heading PID on ``psi_hold``
+    with zero rate feed-forward; sway held at zero (no thrust on an under-actuated hull).
+    Returns (t, x, tau, current, energy_j): records every ``stride`` steps and the last, the
+    first record one step after ``x0``; electrical energy as the tracking loop counts it.
+    """
+    n_rec_max = n_steps // stride + 2
+    rec_t = np.empty(n_rec_max)
+    rec_x = np.empty((n_rec_max, 8))
+    rec_tau = np.empty((n_rec_max, 4))
+    rec_c = np.zeros((n_rec_max, 3))
+    state = x0.copy()
+    tau = np.zeros(4)
+    tau_s = np.zeros(4)
+    work = np.zeros((5, 8))
+    i_u = 0.0
+    i_v = 0.0
+    i_w = 0.0
+    i_psi = 0.0
+    u_max = g[G_U_D]
+    w_lim = g[G_W_LIM]
+    cp = math.cos(psi_hold)
+    sp = math.sin(psi_hold)
+    energy = 0.0
+    hotel = p[P_HOTEL]
+    eff = p[P_EFF]
+    n_rec = 0
+    cu = 0.0
+    cv = 0.0
+    cw = 0.0
+    for step in range(1, n_steps + 1):
+        px = state[0]
+        py = state[1]
+        pz = state[2]
+        u = state[4]
+        v = state[5]
+        w = state[6]
+        r = state[7]
+        t = (step - 1) * dt
+        if has_current:
+            cu, cv, cw = grid_velocity(grid, px, py, pz, t0 + t)
+        e_al = (target[0] - px) * cp + (target[1] - py) * sp
+        u_d = min(max(HOLD_POSITION_GAIN * e_al, -0.5 * u_max), u_max)
+        w_d = min(max(HOLD_DEPTH_GAIN * (target[2] - pz), -w_lim), w_lim)
+        tau[0], i_u = speed_control(p, g, u_d, u, v, r, i_u, dt)
+        tau[1], i_v = sway_control(p, g, u, v, r, i_v, dt)
+        tau[2], i_w = heave_control(p, g, w_d, w, i_w, dt)
+        tau[3], i_psi = heading_control(p, g, state[3], psi_hold, r, 0.0, i_psi, dt)
+        saturate_tau(tau, p, tau_s)
+        energy += (hotel + (abs(tau_s[0] * u) + abs(tau_s[1] * v) + abs(tau_s[2] * w)) / eff) * dt
+        if has_current:
+            rk4_step_current(state, tau_s, p, dt, work, grid, t0 + t)
+        else:
+            rk4_step(state, tau_s, p, dt, work)
+        if step % stride == 0 or step == n_steps:
+            rec_t[n_rec] = step * dt
+            for i in range(8):
+                rec_x[n_rec, i] = state[i]
+            for i in range(4):
+                rec_tau[n_rec, i] = tau_s[i]
+            rec_c[n_rec, 0] = cu
+            rec_c[n_rec, 1] = cv
+            rec_c[n_rec, 2] = cw
+            n_rec += 1
+    return rec_t[:n_rec], rec_x[:n_rec], rec_tau[:n_rec], rec_c[:n_rec], energy
+
+
+@dataclass
+class ArrivalResult:
+    """The after-arrival numbers of a flight into a goal region (SI units; NaN when never inside)."""
+
+    arrived_in_region: bool
+    time_to_region_s: float
+    heading_var_after_arrival_deg2: float
+    position_var_after_arrival_m2: float
+    hold_window_s: float
+    settle_point_m: np.ndarray
+    settle_depth_inside_m: float
+    final_distance_to_settle_m: float
+
+    def to_dict(self) -> dict:
+        """JSON-able keys of the track JSON."""
+        return {
+            "arrived_in_region": bool(self.arrived_in_region),
+            "time_to_region_s": json_float(self.time_to_region_s),
+            "heading_var_after_arrival_deg2": json_float(self.heading_var_after_arrival_deg2),
+            "position_var_after_arrival_m2": json_float(self.position_var_after_arrival_m2),
+            "hold_window_s": json_float(self.hold_window_s),
+            "settle_point_m": [json_float(v) for v in self.settle_point_m],
+            "settle_depth_inside_m": json_float(self.settle_depth_inside_m),
+            "final_distance_to_settle_m": json_float(self.final_distance_to_settle_m),
+        }
+
+
+def arrival_metrics(region: Any, t, eta, leg: ArrivalLeg, hold_window_s: float = HOLD_WINDOW_S) -> ArrivalResult:
+    """After-arrival metrics of a recorded flight (``t`` (T,), ``eta`` (T, 4): x, y, z, psi).
+
+    The window runs from the first sample inside ``region`` for ``hold_window_s`` (or to the
+    end of the record).  Heading variance is over the unwrapped heading (deg^2); position
+    variance is the sum of the per-axis variances (m^2).
+    """
+    t = np.asarray(t, dtype=np.float64)
+    eta = np.asarray(eta, dtype=np.float64)
+    inside = np.asarray(region.contains(eta[:, :3]), dtype=bool)
+    final_d = float(np.linalg.norm(eta[-1, :3] - leg.settle_m)) if len(eta) else math.nan
+    if not inside.any():
+        return ArrivalResult(False, math.nan, math.nan, math.nan, hold_window_s, leg.settle_m,
+                             leg.depth_inside_m, final_d)
+    i0 = int(np.argmax(inside))
+    arrived = bool(inside[i0:].all())
+    win = (t >= t[i0]) & (t <= t[i0] + hold_window_s)
+    psi = np.degrees(np.unwrap(eta[:, 3]))[win]
+    pos = eta[win, :3]
+    return ArrivalResult(arrived, float(t[i0]), float(np.var(psi)), float(np.var(pos, axis=0).sum()),
+                         hold_window_s, leg.settle_m, leg.depth_inside_m, final_d)
+
+
+def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, *, clearance_fn=None,
+                    goal_tolerance_m: float = 2.0, record_every: int = 1, current: Any = None, t0_s: float = 0.0,
+                    hold_window_s: float = HOLD_WINDOW_S) -> Any:
+    """Fly a plan that ends on a goal region's boundary into the region, stop at the settle point and hold.
+
+    The approach is :func:`~ftastar.vehicle.simulate.simulate_tracking` on the plan plus the
+    :func:`arrival_leg` (slowing down over the leg); once it reaches the settle point the
+    :func:`hold_kernel` runs for ``hold_window_s``.  The returned :class:`TrackResult` holds
+    the whole flight (the hold appended to every time series) and ``arrival``
+    (:class:`ArrivalResult`); ``reached_goal`` also needs ``arrived_in_region``, else the
+    reason is ``"left the goal region"``.
+
+    Parameters
+    ----------
+    vehicle : AUV4DOF
+    region : GoalRegion
+    world : World or None
+        For the free-segment check of the arrival leg (None: no check).
+    samples : array_like (N, 3)
+        The planned path, metres.
+    gains : ControllerGains
+    clearance_fn, goal_tolerance_m, record_every, current, t0_s
+        As :func:`~ftastar.vehicle.simulate.simulate_tracking`.
+    hold_window_s : float
+        Hold duration and metric window, s.
+
+    Returns
+    -------
+    TrackResult
+    """
+    from dataclasses import replace
+
+    from .result import first_collision
+    from .simulate import checked_current_grid, polyline_distance, simulate_tracking
+
+    P = np.asarray(samples, dtype=np.float64).reshape(-1, 3)
+    leg = arrival_leg(region, world, P, gains.lookahead_m)
+    path = np.vstack([P, leg.points[1:]]) if len(leg.points) > 1 else P
+    leg_len = float(np.linalg.norm(leg.settle_m - P[-1]))
+    slow = replace(gains, slowdown_m=max(gains.slowdown_m, leg_len + gains.lookahead_m))
+    tr = simulate_tracking(vehicle, path, gains=slow, goal_tolerance_m=goal_tolerance_m, clearance_fn=clearance_fn,
+                           record_every=record_every, current=current, t0_s=t0_s)
+    if tr.reached_goal:
+        grid = checked_current_grid(current, path, tr.t[-1] + hold_window_s + 60.0)
+        x0 = np.concatenate([tr.eta[-1], tr.nu[-1]])
+        n = int(math.ceil(hold_window_s / tr.dt))
+        th, xh, tauh, ch, e_hold = hold_kernel(
+            vehicle.params_array(), slow.as_array(grid is not None), x0, np.ascontiguousarray(leg.settle_m),
+            float(leg.heading_rad), float(tr.dt), n, int(record_every), grid if grid is not None else _no_grid(),
+            grid is not None, float(t0_s) + float(tr.t[-1]))
+        pos = np.ascontiguousarray(xh[:, :3])
+        clr = (np.asarray(clearance_fn(pos), dtype=np.float64).reshape(-1) if clearance_fn is not None
+               else np.full(len(pos), math.nan))
+        t_all = np.concatenate([tr.t, tr.t[-1] + th])
+        eta = np.vstack([tr.eta, xh[:, :4]])
+        clr_all = np.concatenate([tr.clearance_m, clr])
+        cte = np.concatenate([tr.cross_track_error_m, polyline_distance(pos, path)])
+        flown = tr.flown_distance_m + float(np.linalg.norm(np.diff(np.vstack([tr.eta[-1:, :3], pos]), axis=0),
+                                                           axis=1).sum())
+        t_col, p_col = first_collision(t_all, eta[:, :3], clr_all)
+        tr = replace(
+            tr, t=t_all, eta=eta, nu=np.vstack([tr.nu, xh[:, 4:]]), tau=np.vstack([tr.tau, tauh]),
+            cross_track_error_m=cte, progress_m=np.concatenate([tr.progress_m, np.full(len(th), tr.progress_m[-1])]),
+            clearance_m=clr_all, min_clearance_flown_m=float(np.min(clr_all)) if clearance_fn is not None else math.nan,
+            energy_j=tr.energy_j + float(e_hold), flown_distance_m=flown,
+            max_cross_track_error_m=float(cte.max()), rms_cross_track_error_m=float(np.sqrt(np.mean(cte**2))),
+            max_heading_rate_rad_s=float(np.max(np.abs(np.concatenate([tr.nu[:, 3], xh[:, 7]])))),
+            straight_settled=np.concatenate([tr.straight_settled, np.zeros(len(th), dtype=bool)]),
+            current_m_s=np.vstack([tr.current_m_s, ch]) if len(tr.current_m_s) else tr.current_m_s,
+            collision_time_s=t_col, collision_point=p_col)
+        if p_col is not None:
+            tr = replace(tr, reached_goal=False, reason="collision", time_to_goal_s=math.nan)
+    arr = arrival_metrics(region, tr.t, tr.eta, leg, hold_window_s)
+    if tr.reached_goal and not arr.arrived_in_region:
+        tr = replace(tr, reached_goal=False, reason="left the goal region")
+    tr.arrival = arr
+    return tr
+
+
+def _no_grid():
+    from .loop import no_current_grid
+
+    return no_current_grid()
