@@ -1,14 +1,14 @@
 """Arrival in a goal region: enter along the final heading, slow down, stop and hold; the after-arrival metrics.
 
 A plan to a goal region ends on the region's cheapest voxel, at its boundary
-(docs/goal-regions.md).  The flown vehicle does not stop there: :func:`arrival_leg`
-extends the path straight on along its final direction to a *settle point* inside
-(the point of that ray, within ``cap_m``, farthest from the region's boundary, and
-with a free segment to it), the approach is flown with the normal LOS loop slowing
-down over that leg, and :func:`hold_kernel` then holds the settle point: surge
-commanded by the along-heading position error (reverse thrust allowed), the
-heading held at the leg's heading, the depth held by the heave thrusters, sway held
-at zero when the vehicle has sway thrust (the PX-210 default has none).  The 4-DOF
+(docs/goal-regions.md).  The flown vehicle does not stop there: the plan is flown with
+the normal LOS loop to its end, then :func:`arrival_leg` goes straight on along the
+vehicle's own direction of travel to a *settle point* inside (the point of that ray,
+within ``cap_m``, farthest from the region's boundary, with a free segment to it), and
+:func:`hold_kernel` brakes onto it and holds: surge commanded by the along-heading
+position error (reverse thrust allowed), the heading held at the vehicle's heading when
+the plan ended (no turn after arrival), the depth held by the heave thrusters, sway
+held at zero when the vehicle has sway thrust (the PX-210 default has none).  The 4-DOF
 model's yaw moment does not depend on speed (eq. 8), so the heading can be held
 at rest; the safety field plays no part in flight.
 
@@ -33,8 +33,8 @@ from ..formatting import json_float
 from .guidance import G_KP_U, G_U_D, G_W_LIM, heading_control, heave_control, speed_control, sway_control
 from .model import P_EFF, P_HOTEL, rk4_step, rk4_step_current, saturate_tau
 
-#: the settle point lies at most this far (m) past the end of the path
-SETTLE_CAP_M = 10.0
+#: the settle point lies at most this far (m) past where the vehicle reached the end of its plan
+SETTLE_CAP_M = 6.0
 #: and at least this far, when the region is that deep along the final heading (m)
 SETTLE_MIN_M = 1.0
 #: length of the hold window the after-arrival metrics are measured over (s)
@@ -47,9 +47,9 @@ HOLD_DEPTH_GAIN = 0.3
 
 @dataclass(frozen=True)
 class ArrivalLeg:
-    """The straight leg from the end of a plan to the settle point inside the region."""
+    """The straight leg from where the vehicle reached the end of its plan to the settle point inside the region."""
 
-    points: np.ndarray  # (K, 3) the leg, metres, the path's end first
+    points: np.ndarray  # (K, 3) the leg, metres, its origin first
     settle_m: np.ndarray  # (3,) the settle point
     heading_rad: float  # the leg's heading (from +x, counter-clockwise)
     depth_inside_m: float  # distance of the settle point from the region's boundary
@@ -69,33 +69,34 @@ def final_direction(path_xyz: np.ndarray, back_m: float) -> np.ndarray:
     return d / n if n > 0 else (P[-1] - P[-2]) / max(float(seg[-1]), 1e-12)
 
 
-def arrival_leg(region: Any, world: Any, path_xyz, back_m: float, cap_m: float = SETTLE_CAP_M,
-                step_m: float = 0.5) -> ArrivalLeg:
-    """The settle point: along the path's final direction, within ``cap_m``, farthest inside ``region``.
+def arrival_leg(region: Any, world: Any, origin_m, direction, cap_m: float = SETTLE_CAP_M,
+                step_m: float = 0.25) -> ArrivalLeg:
+    """The settle point: on the ray from ``origin_m`` along ``direction``, within ``cap_m``, farthest inside ``region``.
 
-    Only points reached by a free segment (``world.segment_free``) through the region from
-    the path's end count; when the path does not end inside, the settle point is its end.
+    Only the first run of ray points inside the region counts, and only points reached by a free
+    segment (``world.segment_free``; None: no check); a point at least :data:`SETTLE_MIN_M` past
+    the entry is preferred.  When the ray never enters the region the settle point is ``origin_m``.
     """
-    P = np.asarray(path_xyz, dtype=np.float64).reshape(-1, 3)
-    end = P[-1]
-    d = final_direction(P, back_m)
-    heading = math.atan2(d[1], d[0]) if math.hypot(d[0], d[1]) > 1e-6 else _last_heading(P)
+    o = np.asarray(origin_m, dtype=np.float64).reshape(3)
+    d = np.asarray(direction, dtype=np.float64).reshape(3)
+    d = d / max(float(np.linalg.norm(d)), 1e-12)
+    heading = math.atan2(d[1], d[0])
     ts = np.arange(0.0, cap_m + 1e-9, step_m)
-    cand = end + ts[:, None] * d
+    cand = o + ts[:, None] * d
     inside = np.asarray(region.contains(cand), dtype=bool)
-    n_in = int(np.argmin(inside)) if not inside.all() else len(ts)  # the run of points inside from the end
-    depth = np.asarray(region.depth_inside(cand[:n_in]), dtype=np.float64)
-    best = 0
-    if n_in > 1:
-        order = np.argsort(-depth, kind="stable")
-        for i in order:
-            if ts[i] < min(SETTLE_MIN_M, ts[n_in - 1]) - 1e-9:
-                continue
-            if world is None or bool(world.segment_free(end, cand[i])):
-                best = int(i)
-                break
-    pts = cand[:best + 1]
-    return ArrivalLeg(pts, cand[best].copy(), float(heading), float(depth[best]) if n_in else 0.0)
+    if not inside.any():
+        return ArrivalLeg(o[None].copy(), o.copy(), float(heading), 0.0)
+    a = int(np.argmax(inside))
+    b = a + (int(np.argmin(inside[a:])) if not inside[a:].all() else len(ts) - a)  # the first run inside: a..b-1
+    depth = np.asarray(region.depth_inside(cand[a:b]), dtype=np.float64)
+    far_enough = ts[a:b] >= ts[a] + min(SETTLE_MIN_M, ts[b - 1] - ts[a]) - 1e-9
+    best = a
+    for i in np.argsort(-np.where(far_enough, depth, -1.0), kind="stable"):
+        k = a + int(i)
+        if world is None or bool(world.segment_free(o, cand[k])):
+            best = k
+            break
+    return ArrivalLeg(cand[:best + 1].copy(), cand[best].copy(), float(heading), float(depth[best - a]))
 
 
 def _last_heading(P: np.ndarray) -> float:
@@ -232,9 +233,10 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
                     hold_window_s: float = HOLD_WINDOW_S) -> Any:
     """Fly a plan that ends on a goal region's boundary into the region, stop at the settle point and hold.
 
-    The approach is :func:`~ftastar.vehicle.simulate.simulate_tracking` on the plan plus the
-    :func:`arrival_leg` (slowing down over the leg); once it reaches the settle point the
-    :func:`hold_kernel` runs for ``hold_window_s``.  The returned :class:`TrackResult` holds
+    The approach is :func:`~ftastar.vehicle.simulate.simulate_tracking` on the plan; once it
+    reaches the plan's end, the :func:`arrival_leg` runs straight on along the vehicle's own
+    direction of travel to the settle point and the :func:`hold_kernel` stops there, holding
+    the vehicle's heading of that moment, for ``hold_window_s``.  The returned :class:`TrackResult` holds
     the whole flight (the hold appended to every time series) and ``arrival``
     (:class:`ArrivalResult`); ``reached_goal`` also needs ``arrived_in_region``, else the
     reason is ``"left the goal region"``.
@@ -263,19 +265,24 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
     from .simulate import checked_current_grid, polyline_distance, simulate_tracking
 
     P = np.asarray(samples, dtype=np.float64).reshape(-1, 3)
-    leg = arrival_leg(region, world, P, gains.lookahead_m)
-    path = np.vstack([P, leg.points[1:]]) if len(leg.points) > 1 else P
-    leg_len = float(np.linalg.norm(leg.settle_m - P[-1]))
-    slow = replace(gains, slowdown_m=max(gains.slowdown_m, leg_len + gains.lookahead_m))
-    tr = simulate_tracking(vehicle, path, gains=slow, goal_tolerance_m=goal_tolerance_m, clearance_fn=clearance_fn,
+    path = P
+    tr = simulate_tracking(vehicle, P, gains=gains, goal_tolerance_m=goal_tolerance_m, clearance_fn=clearance_fn,
                            record_every=record_every, current=current, t0_s=t0_s)
+    # straight on from where the vehicle reached the end of the plan, along its own direction of travel
+    here = tr.eta[-1, :3]
+    vel = tr.ground_velocity[-1]
+    direction = vel if float(np.linalg.norm(vel)) > 0.05 else final_direction(P, gains.lookahead_m)
+    leg = arrival_leg(region, world, here, direction)
+    if not tr.reached_goal and tr.reason == "missed goal" and bool(region.contains(leg.settle_m)[0]):
+        # past the plan's end outside the point tolerance, but heading into the region: the region is the goal
+        tr = replace(tr, reached_goal=True, reason=None, time_to_goal_s=float(tr.t[-1]))
     if tr.reached_goal:
         grid = checked_current_grid(current, path, tr.t[-1] + hold_window_s + 60.0)
         x0 = np.concatenate([tr.eta[-1], tr.nu[-1]])
         n = int(math.ceil(hold_window_s / tr.dt))
         th, xh, tauh, ch, e_hold = hold_kernel(
-            vehicle.params_array(), slow.as_array(grid is not None), x0, np.ascontiguousarray(leg.settle_m),
-            float(leg.heading_rad), float(tr.dt), n, int(record_every), grid if grid is not None else _no_grid(),
+            vehicle.params_array(), gains.as_array(grid is not None), x0, np.ascontiguousarray(leg.settle_m),
+            float(tr.eta[-1, 3]), float(tr.dt), n, int(record_every), grid if grid is not None else _no_grid(),
             grid is not None, float(t0_s) + float(tr.t[-1]))
         pos = np.ascontiguousarray(xh[:, :3])
         clr = (np.asarray(clearance_fn(pos), dtype=np.float64).reshape(-1) if clearance_fn is not None
