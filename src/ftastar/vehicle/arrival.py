@@ -39,6 +39,8 @@ SETTLE_CAP_M = 6.0
 SETTLE_MIN_M = 1.0
 #: length of the hold window the after-arrival metrics are measured over (s)
 HOLD_WINDOW_S = 30.0
+#: the hold runs this much longer than the window (s), for a vehicle that enters the region only after the plan ended
+ENTRY_ALLOWANCE_S = 60.0
 #: position gain of the hold (1/s): commanded surge = gain x along-heading error, clipped
 HOLD_POSITION_GAIN = 0.15
 #: position gain of the depth hold (1/s)
@@ -115,13 +117,15 @@ def hold_kernel(p, g, x0, target, psi_hold, dt, n_steps, stride, grid, has_curre
     commanded speed; heave: ``w_d = clip(k_z (z_t - z), +-w_lim)``; heading PID on ``psi_hold``
     with zero rate feed-forward; sway held at zero (no thrust on an under-actuated hull).
     Returns (t, x, tau, current, energy_j): records every ``stride`` steps and the last, the
-    first record one step after ``x0``; electrical energy as the tracking loop counts it.
+    first record one step after ``x0``; ``energy_j`` the electrical energy used up to each
+    record, as the tracking loop counts it.
     """
     n_rec_max = n_steps // stride + 2
     rec_t = np.empty(n_rec_max)
     rec_x = np.empty((n_rec_max, 8))
     rec_tau = np.empty((n_rec_max, 4))
     rec_c = np.zeros((n_rec_max, 3))
+    rec_e = np.zeros(n_rec_max)
     state = x0.copy()
     tau = np.zeros(4)
     tau_s = np.zeros(4)
@@ -174,8 +178,9 @@ def hold_kernel(p, g, x0, target, psi_hold, dt, n_steps, stride, grid, has_curre
             rec_c[n_rec, 0] = cu
             rec_c[n_rec, 1] = cv
             rec_c[n_rec, 2] = cw
+            rec_e[n_rec] = energy
             n_rec += 1
-    return rec_t[:n_rec], rec_x[:n_rec], rec_tau[:n_rec], rec_c[:n_rec], energy
+    return rec_t[:n_rec], rec_x[:n_rec], rec_tau[:n_rec], rec_c[:n_rec], rec_e[:n_rec]
 
 
 @dataclass
@@ -277,13 +282,21 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
         # past the plan's end outside the point tolerance, but heading into the region: the region is the goal
         tr = replace(tr, reached_goal=True, reason=None, time_to_goal_s=float(tr.t[-1]))
     if tr.reached_goal:
-        grid = checked_current_grid(current, path, tr.t[-1] + hold_window_s + 60.0)
+        grid = checked_current_grid(current, path, tr.t[-1] + hold_window_s + ENTRY_ALLOWANCE_S + 60.0)
         x0 = np.concatenate([tr.eta[-1], tr.nu[-1]])
-        n = int(math.ceil(hold_window_s / tr.dt))
+        # the vehicle may reach the plan's end (within the point tolerance) just before the boundary: hold long
+        # enough to cover the window after it enters, then keep the window
+        n = int(math.ceil((hold_window_s + ENTRY_ALLOWANCE_S) / tr.dt))
         th, xh, tauh, ch, e_hold = hold_kernel(
             vehicle.params_array(), gains.as_array(grid is not None), x0, np.ascontiguousarray(leg.settle_m),
             float(tr.eta[-1, 3]), float(tr.dt), n, int(record_every), grid if grid is not None else _no_grid(),
             grid is not None, float(t0_s) + float(tr.t[-1]))
+        seen = np.concatenate([region.contains(tr.eta[:, :3]), region.contains(xh[:, :3])])
+        if seen.any():
+            t_in = float(np.concatenate([tr.t, tr.t[-1] + th])[int(np.argmax(seen))])
+            keep = tr.t[-1] + th <= t_in + hold_window_s + 1e-9
+            keep[: max(int(np.count_nonzero(keep)), 1)] = True
+            th, xh, tauh, ch, e_hold = th[keep], xh[keep], tauh[keep], ch[keep], e_hold[keep]
         pos = np.ascontiguousarray(xh[:, :3])
         clr = (np.asarray(clearance_fn(pos), dtype=np.float64).reshape(-1) if clearance_fn is not None
                else np.full(len(pos), math.nan))
@@ -298,7 +311,7 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
             tr, t=t_all, eta=eta, nu=np.vstack([tr.nu, xh[:, 4:]]), tau=np.vstack([tr.tau, tauh]),
             cross_track_error_m=cte, progress_m=np.concatenate([tr.progress_m, np.full(len(th), tr.progress_m[-1])]),
             clearance_m=clr_all, min_clearance_flown_m=float(np.min(clr_all)) if clearance_fn is not None else math.nan,
-            energy_j=tr.energy_j + float(e_hold), flown_distance_m=flown,
+            energy_j=tr.energy_j + float(e_hold[-1]), flown_distance_m=flown,
             max_cross_track_error_m=float(cte.max()), rms_cross_track_error_m=float(np.sqrt(np.mean(cte**2))),
             max_heading_rate_rad_s=float(np.max(np.abs(np.concatenate([tr.nu[:, 3], xh[:, 7]])))),
             straight_settled=np.concatenate([tr.straight_settled, np.zeros(len(th), dtype=bool)]),

@@ -60,9 +60,6 @@ def polygon_problem(xy: np.ndarray) -> str | None:
     Q = np.roll(P, -1, axis=0)
     if np.any(np.all(P == Q, axis=1)):
         return "has two equal consecutive vertices"
-    area = 0.5 * float(np.sum(P[:, 0] * Q[:, 1] - Q[:, 0] * P[:, 1]))
-    if area == 0.0:
-        return "has zero area (its vertices are collinear)"
     i, j = np.triu_indices(n, k=2)
     keep = ~((i == 0) & (j == n - 1))  # the first and the last edge share vertex 0
     i, j = i[keep], j[keep]
@@ -82,6 +79,9 @@ def polygon_problem(xy: np.ndarray) -> str | None:
         if np.any(hit):
             k = int(np.flatnonzero(hit)[0])
             return f"is self-intersecting (edge {int(i[k])} meets edge {int(j[k])})"
+    area = 0.5 * float(np.sum(P[:, 0] * Q[:, 1] - Q[:, 0] * P[:, 1]))
+    if area == 0.0:
+        return "has zero area (its vertices are collinear)"
     return None
 
 
@@ -137,21 +137,21 @@ class GoalRegionSpec(BaseModel):
     @classmethod
     def _finite(cls, v):
         if v is not None and not all(math.isfinite(float(x)) for x in v):
-            raise ValueError(f"must be finite numbers (got {list(v)})")
+            raise ValueError("must be finite numbers")
         return v
 
     @field_validator("radius")
     @classmethod
     def _radius(cls, v):
         if v is not None and not (math.isfinite(v) and v > 0):
-            raise ValueError(f"must be a finite radius in metres > 0 (got {v})")
+            raise ValueError("must be a finite radius in metres > 0")
         return v
 
     @field_validator("z", "depth")
     @classmethod
     def _band(cls, v):
         if v is not None and not v[0] < v[1]:
-            raise ValueError(f"is an empty band: give [low, high] with low < high (got {list(v)})")
+            raise ValueError("is an empty band: give [low, high] with low < high")
         return v
 
     @field_validator("xy", "latlon")
@@ -416,10 +416,10 @@ def goal_voxels(world: Any, region: GoalRegion) -> GoalVoxels:
     grid = world.grid
     lo, hi = region.voxel_box(grid)
     where = f"the goal region ({region.describe()})"
-    if np.any(hi <= lo):
-        raise InputError("goal_region", f"{where} contains no voxel centre of the world, which spans "
+    if np.any(region.hi_m < grid.origin) or np.any(region.lo_m >= grid.upper_m):
+        raise InputError("goal_region", f"{where} lies outside the world, which spans "
                                         f"{fmt_point(grid.origin)}..{fmt_point(grid.upper_m)} m")
-    mask = region.voxel_mask(grid, lo, hi)
+    mask = region.voxel_mask(grid, lo, hi) if np.all(hi > lo) else np.zeros((0, 0, 0), dtype=bool)
     idx = np.argwhere(mask)
     if len(idx) == 0:
         raise InputError("goal_region", f"{where} contains no voxel centre of the world (resolution "
