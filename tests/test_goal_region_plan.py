@@ -90,7 +90,7 @@ def test_improved_ft_astar_path_ends_in_the_region(region_setup, improved_flight
 
 
 def test_the_flight_enters_the_region_and_stays(region_setup, improved_flight):
-    res, tr = improved_flight
+    _, tr = improved_flight
     region = region_setup.problem.goal_region
     d = track_summary("improved-ft-astar", tr, {})
     assert d["reached_goal"] and d["arrived_in_region"]

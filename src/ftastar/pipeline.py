@@ -180,7 +180,8 @@ def note_goal_region(problem: PlanningProblem, result: PlanResult, supported: bo
     Grid planners end on the region's cheapest free voxel; the others plan to the
     representative point (``problem.goal_m``: the free region voxel centre nearest the start).
     """
-    end = np.asarray(result.samples if len(result.samples) else result.waypoints)[-1]
+    samples = result.samples if result.samples is not None and len(result.samples) else result.waypoints
+    end = np.asarray(samples)[-1]
     result.stats["goal_reached_m"] = [float(v) for v in end]
     if not supported:
         result.stats["goal_region_note"] = (

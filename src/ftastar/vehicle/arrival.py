@@ -30,7 +30,7 @@ from numba import njit
 
 from ..currents.base import grid_velocity
 from ..formatting import json_float
-from .guidance import G_KP_U, G_U_D, G_W_LIM, heading_control, heave_control, speed_control, sway_control
+from .guidance import G_U_D, G_W_LIM, heading_control, heave_control, speed_control, sway_control
 from .model import P_EFF, P_HOTEL, rk4_step, rk4_step_current, saturate_tau
 
 #: the settle point lies at most this far (m) past where the vehicle reached the end of its plan

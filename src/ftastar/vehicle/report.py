@@ -166,7 +166,11 @@ def summary_line(obj: dict) -> str:
             f"   heading oscillation {fmt_value(obj.get('heading_oscillation_deg'), ' deg')}"
             f"   energy {fmt_value(obj.get('energy_j'), ' J', 0)}"
             + (f"   max current {fmt_value(obj.get('max_current_m_s'), ' m/s')}"
-               if (obj.get("max_current_m_s") or 0.0) > 0.0 else ""))
+               if (obj.get("max_current_m_s") or 0.0) > 0.0 else "")
+            + (f"   in goal region {'yes' if obj.get('arrived_in_region') else 'NO'}"
+               f" (after arrival: heading var {fmt_value(obj.get('heading_var_after_arrival_deg2'), ' deg^2', 3)},"
+               f" position var {fmt_value(obj.get('position_var_after_arrival_m2'), ' m^2')})"
+               if "arrived_in_region" in obj else ""))
 
 
 def write_track_files(out_dir: str | os.PathLike, obj: dict, flights: dict[str, TrackResult],

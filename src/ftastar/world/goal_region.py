@@ -250,7 +250,7 @@ class GoalRegion:
         P = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
         if self.kind == "sphere":
             return ((P - self.centre_m) ** 2).sum(1) <= self.radius_m**2
-        inbox = np.all((P >= self.lo_m) & (P <= self.hi_m), axis=1)
+        inbox = np.all((self.lo_m <= P) & (self.hi_m >= P), axis=1)
         if self.kind == "box":
             return inbox
         assert self.polygon_xy is not None
@@ -315,9 +315,9 @@ class GoalRegion:
             c = self.centre_m
             d2 = ((X - c[0]) ** 2)[:, None, None] + ((Y - c[1]) ** 2)[None, :, None] + ((Z - c[2]) ** 2)[None, None, :]
             return d2 <= self.radius_m**2
-        inx = (X >= self.lo_m[0]) & (X <= self.hi_m[0])
-        iny = (Y >= self.lo_m[1]) & (Y <= self.hi_m[1])
-        inz = (Z >= self.lo_m[2]) & (Z <= self.hi_m[2])
+        inx = (self.lo_m[0] <= X) & (self.hi_m[0] >= X)
+        iny = (self.lo_m[1] <= Y) & (self.hi_m[1] >= Y)
+        inz = (self.lo_m[2] <= Z) & (self.hi_m[2] >= Z)
         if self.kind == "box":
             return inx[:, None, None] & iny[None, :, None] & inz[None, None, :]
         XX, YY = np.meshgrid(X, Y, indexing="ij")

@@ -21,9 +21,9 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..currents.spec import BRANCH_NAMES, CURRENT_TYPES, CurrentsValue, check_departure_time
 from ..errors import InputError
 from ..formatting import clip_message
-from .goal_region import GoalRegionSpec
 from ..schema_checks import positive_sizes
 from ..yaml_io import load_yaml_file
+from .goal_region import GoalRegionSpec
 
 Vec3 = tuple[float, float, float]
 Vec2 = tuple[float, float]
