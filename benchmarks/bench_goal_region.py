@@ -52,9 +52,13 @@ def main() -> None:
                 v = r.get(k)
                 return "-" if v is None else (f"{v:.{nd}f}" if isinstance(v, float) else str(v))
 
+            def g(k, r=r):
+                v = r.get(k)
+                return "-" if v is None else f"{v:.3g}"
+
             print(f"| {sc} | {pl} | {r['plan_s']:.1f} | {f('length_m', 1)} | {end_s} | {f('reached_goal')} "
-                  f"| {f('arrived_in_region')} | {f('time_to_region_s', 1)} | {f('heading_var_after_arrival_deg2', 3)} "
-                  f"| {f('position_var_after_arrival_m2', 2)} | {f('final_distance_to_settle_m', 2)} |", flush=True)
+                  f"| {f('arrived_in_region')} | {f('time_to_region_s', 1)} | {g('heading_var_after_arrival_deg2')} "
+                  f"| {g('position_var_after_arrival_m2')} | {f('final_distance_to_settle_m', 2)} |", flush=True)
 
 
 if __name__ == "__main__":
