@@ -158,3 +158,23 @@ def test_one_voxel_goal_set_is_the_point_search():
         b = space.search(s, None, goal_set=GoalVoxels(t, np.ones((1, 1, 1), bool)))
         assert (a.status, a.cost, a.expanded) == (b.status, b.cost, b.expanded)
         assert np.array_equal(a.voxels, b.voxels)
+
+
+def test_a_latlon_polygon_is_projected_with_the_terrain_frame():
+    from ftastar.world.goal_region import GoalRegionSpec, goal_voxels, region_from_spec
+    from ftastar.world.scenario import load_scenario
+    from ftastar.world.world import build_world
+
+    sc = load_scenario("juan-de-fuca")
+    w = build_world(sc.world, 0.5, 1.0, conservative=True, base_dir=None)
+    ll = [[48.33, -123.36], [48.33, -123.24], [48.40, -123.24], [48.40, -123.36]]
+    region = region_from_spec(GoalRegionSpec(type="polygon", latlon=ll, depth=(30.0, 60.0)), w)
+    x, y = w.terrain.bathy.from_latlon(np.array([v[0] for v in ll]), np.array([v[1] for v in ll]))
+    assert np.allclose(region.polygon_xy, np.column_stack([x, y]))
+    assert (region.lo_m[2], region.hi_m[2]) == (-60.0, -30.0)  # depth positive down -> z up
+    gx, gy = w.terrain.bathy.from_latlon(np.array([48.36]), np.array([-123.30]))
+    assert region.contains(np.array([gx[0], gy[0], -40.0]))[0]
+    assert not region.contains(np.array([gx[0], gy[0], -20.0]))[0]
+    assert np.allclose(np.asarray(region.to_spec()["latlon"], float), ll) and region.to_spec()["depth"] == (30.0, 60.0)
+    gv = goal_voxels(w, region)
+    assert gv.count > 0 and region.contains(w.grid.voxel_to_world(gv.voxels())).all()
