@@ -43,8 +43,13 @@ def test_point_goals_plan_exactly_as_before(point_setup, planner):
 
 
 def test_a_point_scenario_dumps_and_hashes_without_the_new_key():
+    from ftastar.world.scenario import load_scenario
+
     sc = scenario_from_dict(POINT)
     assert "goal_region" not in sc.model_dump(mode="json")
+    assert load_scenario("paper-6").content_hash() == "95f54e0d21cdf0cd"  # the hash before goal regions (c35538a)
+    with_region = scenario_from_dict(REGION)
+    assert with_region.model_dump(mode="json")["goal_region"]["type"] == "sphere"
 
 
 @pytest.mark.parametrize("planner", ["astar", "ft-astar", "ft-astar-risk"])
