@@ -116,6 +116,9 @@ def test_a_start_inside_the_region_is_a_zero_length_plan():
     setup = prepare(scenario_from_dict(sc))
     res, _ = run(setup, "improved-ft-astar")
     assert res.found and len(res.waypoints) == 1 and "inside the goal region" in res.message
+    d = fly_plan(setup, res).to_dict()  # it holds where it is
+    assert d["reached_goal"] and d["arrived_in_region"] and d["time_to_region_s"] == 0.0
+    assert d["position_var_after_arrival_m2"] < 0.01 and d["heading_var_after_arrival_deg2"] < 0.01
 
 
 def test_travel_time_to_a_region_is_the_min_over_its_voxels():

@@ -41,6 +41,8 @@ SETTLE_MIN_M = 1.0
 HOLD_WINDOW_S = 30.0
 #: the hold runs this much longer than the window (s), for a vehicle that enters the region only after the plan ended
 ENTRY_ALLOWANCE_S = 60.0
+#: time step (s) of a hold that is the whole flight (a start inside the region; simulate_tracking's default)
+HOLD_DT_S = 0.05
 #: position gain of the hold (1/s): commanded surge = gain x along-heading error, clipped
 HOLD_POSITION_GAIN = 0.15
 #: position gain of the depth hold (1/s)
@@ -235,7 +237,7 @@ def arrival_metrics(region: Any, t, eta, leg: ArrivalLeg, hold_window_s: float =
 
 def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, *, clearance_fn=None,
                     goal_tolerance_m: float = 2.0, record_every: int = 1, current: Any = None, t0_s: float = 0.0,
-                    hold_window_s: float = HOLD_WINDOW_S) -> Any:
+                    hold_window_s: float = HOLD_WINDOW_S, initial_heading_rad: float = 0.0) -> Any:
     """Fly a plan that ends on a goal region's boundary into the region, stop at the settle point and hold.
 
     The approach is :func:`~ftastar.vehicle.simulate.simulate_tracking` on the plan; once it
@@ -259,6 +261,9 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
         As :func:`~ftastar.vehicle.simulate.simulate_tracking`.
     hold_window_s : float
         Hold duration and metric window, s.
+    initial_heading_rad : float
+        Heading of a vehicle that starts inside the region (a zero-length plan): it holds
+        its position at rest, s and heading, from t = 0.
 
     Returns
     -------
@@ -271,6 +276,9 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
 
     P = np.asarray(samples, dtype=np.float64).reshape(-1, 3)
     path = P
+    if len(P) and bool(np.all(P[0] == P)) and bool(region.contains(P[0])[0]):
+        return _hold_in_place(vehicle, region, P[0], gains, clearance_fn, record_every, current, t0_s,
+                              hold_window_s, initial_heading_rad)
     tr = simulate_tracking(vehicle, P, gains=gains, goal_tolerance_m=goal_tolerance_m, clearance_fn=clearance_fn,
                            record_every=record_every, current=current, t0_s=t0_s)
     # straight on from where the vehicle reached the end of the plan, along its own direction of travel
@@ -321,6 +329,48 @@ def fly_into_region(vehicle: Any, region: Any, world: Any, samples, gains: Any, 
             tr = replace(tr, reached_goal=False, reason="collision", time_to_goal_s=math.nan)
     arr = arrival_metrics(region, tr.t, tr.eta, leg, hold_window_s)
     if tr.reached_goal and not arr.arrived_in_region:
+        tr = replace(tr, reached_goal=False, reason="left the goal region")
+    tr.arrival = arr
+    return tr
+
+
+def _hold_in_place(vehicle: Any, region: Any, p0: np.ndarray, gains: Any, clearance_fn, record_every: int,
+                   current: Any, t0_s: float, hold_window_s: float, heading_rad: float) -> Any:
+    """The flight of a vehicle that starts inside the region, at rest: the hold alone."""
+    from .result import TrackResult, first_collision
+    from .simulate import checked_current_grid
+
+    grid = checked_current_grid(current, np.vstack([p0, p0 + 1.0]), hold_window_s + 60.0)
+    x0 = np.zeros(8)
+    x0[:3] = p0
+    x0[3] = heading_rad
+    n = int(math.ceil(hold_window_s / HOLD_DT_S))
+    th, xh, tauh, ch, e = hold_kernel(vehicle.params_array(), gains.as_array(grid is not None), x0,
+                                      np.ascontiguousarray(p0, dtype=np.float64), float(heading_rad), HOLD_DT_S, n,
+                                      int(record_every), grid if grid is not None else _no_grid(), grid is not None,
+                                      float(t0_s))
+    t = np.concatenate([[0.0], th])
+    x = np.vstack([x0, xh])
+    pos = np.ascontiguousarray(x[:, :3])
+    clr = (np.asarray(clearance_fn(pos), dtype=np.float64).reshape(-1) if clearance_fn is not None
+           else np.full(len(pos), math.nan))
+    cte = np.linalg.norm(pos - p0, axis=1)
+    t_col, p_col = first_collision(t, pos, clr)
+    tr = TrackResult(
+        t=t, eta=np.ascontiguousarray(x[:, :4]), nu=np.ascontiguousarray(x[:, 4:]), tau=np.vstack([tauh[:1], tauh]),
+        cross_track_error_m=cte, progress_m=np.zeros(len(t)), reached_goal=p_col is None,
+        reason=None if p_col is None else "collision", time_to_goal_s=0.0 if p_col is None else math.nan,
+        max_cross_track_error_m=float(cte.max()), rms_cross_track_error_m=float(np.sqrt(np.mean(cte**2))),
+        max_heading_rate_rad_s=float(np.max(np.abs(x[:, 7]))), energy_j=float(e[-1]),
+        min_clearance_flown_m=float(np.min(clr)) if clearance_fn is not None else math.nan, path_length_m=0.0,
+        flown_distance_m=float(np.linalg.norm(np.diff(pos, axis=0), axis=1).sum()), lookahead_m=gains.lookahead_m,
+        dt=HOLD_DT_S, vehicle_name=vehicle.name, clearance_m=clr, collision_time_s=t_col, collision_point=p_col,
+        current_m_s=np.vstack([ch[:1], ch]) if grid is not None else np.zeros((0, 3)))
+    leg = ArrivalLeg(p0[None].copy(), p0.copy(), float(heading_rad), float(region.depth_inside(p0)[0]))
+    arr = arrival_metrics(region, tr.t, tr.eta, leg, hold_window_s)
+    if tr.reached_goal and not arr.arrived_in_region:
+        from dataclasses import replace
+
         tr = replace(tr, reached_goal=False, reason="left the goal region")
     tr.arrival = arr
     return tr

@@ -94,9 +94,10 @@ def fly_plan(setup: Any, result: Any, goal_tolerance_m: float = 2.0, *, option: 
     if region is not None:  # enter the region, stop inside and hold (vehicle/arrival.py)
         from .arrival import fly_into_region
 
+        heading = getattr(setup.problem, "start_heading_rad", None)
         return fly_into_region(setup.vehicle, region, setup.world, result.samples, gains,
                                clearance_fn=setup.world.clearance, goal_tolerance_m=tol, record_every=record_every,
-                               current=current, t0_s=t0_s)
+                               current=current, t0_s=t0_s, initial_heading_rad=heading or 0.0)
     return simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
                              goal_tolerance_m=tol, gains=gains, record_every=record_every, current=current,
                              t0_s=t0_s)
