@@ -90,11 +90,12 @@ def fly_plan(setup: Any, result: Any, goal_tolerance_m: float = 2.0, *, option: 
     speed = result.stats.get("planned_speed_m_s") if getattr(result, "stats", None) else None
     gains = ControllerGains.from_settings(setup.vehicle, controller_settings_of(setup.scenario.vehicle),
                                           speed_m_s=speed)
-    region = getattr(setup.problem, "goal_region", None)
+    problem = getattr(setup, "problem", None)  # a setup-like object without a problem flies to a point
+    region = getattr(problem, "goal_region", None)
     if region is not None:  # enter the region, stop inside and hold (vehicle/arrival.py)
         from .arrival import fly_into_region
 
-        heading = getattr(setup.problem, "start_heading_rad", None)
+        heading = getattr(problem, "start_heading_rad", None)
         return fly_into_region(setup.vehicle, region, setup.world, result.samples, gains,
                                clearance_fn=setup.world.clearance, goal_tolerance_m=tol, record_every=record_every,
                                current=current, t0_s=t0_s, initial_heading_rad=heading or 0.0)
