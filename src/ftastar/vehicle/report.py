@@ -90,6 +90,15 @@ def fly_plan(setup: Any, result: Any, goal_tolerance_m: float = 2.0, *, option: 
     speed = result.stats.get("planned_speed_m_s") if getattr(result, "stats", None) else None
     gains = ControllerGains.from_settings(setup.vehicle, controller_settings_of(setup.scenario.vehicle),
                                           speed_m_s=speed)
+    problem = getattr(setup, "problem", None)  # a setup-like object without a problem flies to a point
+    region = getattr(problem, "goal_region", None)
+    if region is not None:  # enter the region, stop inside and hold (vehicle/arrival.py)
+        from .arrival import fly_into_region
+
+        heading = getattr(problem, "start_heading_rad", None)
+        return fly_into_region(setup.vehicle, region, setup.world, result.samples, gains,
+                               clearance_fn=setup.world.clearance, goal_tolerance_m=tol, record_every=record_every,
+                               current=current, t0_s=t0_s, initial_heading_rad=heading or 0.0)
     return simulate_tracking(setup.vehicle, result.samples, clearance_fn=setup.world.clearance,
                              goal_tolerance_m=tol, gains=gains, record_every=record_every, current=current,
                              t0_s=t0_s)
@@ -159,7 +168,11 @@ def summary_line(obj: dict) -> str:
             f"   heading oscillation {fmt_value(obj.get('heading_oscillation_deg'), ' deg')}"
             f"   energy {fmt_value(obj.get('energy_j'), ' J', 0)}"
             + (f"   max current {fmt_value(obj.get('max_current_m_s'), ' m/s')}"
-               if (obj.get("max_current_m_s") or 0.0) > 0.0 else ""))
+               if (obj.get("max_current_m_s") or 0.0) > 0.0 else "")
+            + (f"   in goal region {'yes' if obj.get('arrived_in_region') else 'NO'}"
+               f" (after arrival: heading var {fmt_value(obj.get('heading_var_after_arrival_deg2'), ' deg^2', 3)},"
+               f" position var {fmt_value(obj.get('position_var_after_arrival_m2'), ' m^2')})"
+               if "arrived_in_region" in obj else ""))
 
 
 def write_track_files(out_dir: str | os.PathLike, obj: dict, flights: dict[str, TrackResult],
