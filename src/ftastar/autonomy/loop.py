@@ -319,7 +319,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     spec = sensor_spec("fls-default" if st.sensor is None else st.sensor)
     first, _metrics = run_planner(setup, st.planner, st.params)
     radius = float(setup.limits.radius_m)
-    flight_base = dict(body_radius_m=radius, prior_plan=first, sensor=spec.model_dump(), replan_enabled=st.replan)
+    flight_base: dict[str, Any] = dict(body_radius_m=radius, prior_plan=first, sensor=spec.model_dump(),
+                                       replan_enabled=st.replan)
     if not first.found:
         return ReplanFlight(False, "no path", False, math.nan, None, math.nan, t=np.zeros(0), eta=np.zeros((0, 4)),
                             nu=np.zeros((0, 4)), time_to_goal_s=math.nan, distance_flown_m=0.0, energy_j=0.0,
@@ -331,7 +332,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
         return ControllerGains.from_settings(setup.vehicle, controller, speed_m_s=result.stats.get("planned_speed_m_s"))
 
     gains = gains_for(first)
-    length0 = float(np.sum(np.linalg.norm(np.diff(first.samples, axis=0), axis=1)))
+    samples0 = np.asarray(first.samples, dtype=np.float64)
+    length0 = float(np.sum(np.linalg.norm(np.diff(samples0, axis=0), axis=1)))
     deadline = st.time_limit_s if st.time_limit_s is not None else 4.0 * length0 / float(speed) + 120.0
 
     sonar = Sonar(spec, seed=st.seed)
@@ -350,10 +352,10 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                               budget_s=st.budget_s)
         # the replanner's first search (D* Lite's initial plan from the start) and its compiled
         # kernels belong to the pre-dive set-up, not to a replan
-        d0 = first.samples[min(1, len(first.samples) - 1)] - first.samples[0]
-        replanner.replan(np.asarray(first.samples[0], dtype=np.float64), float(math.atan2(d0[1], d0[0])))
+        d0 = samples0[min(1, len(samples0) - 1)] - samples0[0]
+        replanner.replan(samples0[0].copy(), float(math.atan2(d0[1], d0[0])))
 
-    path = np.asarray(first.samples, dtype=np.float64)
+    path = samples0
     state = None
     t_abs = 0.0
     next_ping = 0.0
