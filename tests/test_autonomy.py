@@ -146,3 +146,17 @@ def test_cli_no_way_through_is_exit_3(scenario_files):
 ])
 def test_cli_loop_bad_input(scenario_files, args, field):
     assert_contract(run_cli(["track", scenario_files["wall"], *args]), code=2, names=field)
+
+
+def test_replan_page_shows_prior_truth_sensed_and_each_replan(wall_flights, tmp_path):
+    from ftastar.viz.replan_report import replan_figure, write_replan_report
+
+    setup, truth, f = wall_flights["replan"]
+    fig = replan_figure(setup, truth, f)
+    roles = [getattr(t, "meta", None) and t.meta.get("role") for t in fig.data]
+    assert roles.count("replan") == f.replans and "sensed" in roles and "prior_plan" in roles
+    # one slider step per replan, plus the prior plan and "all"
+    assert len(fig.layout.sliders[0].steps) == f.replans + 2
+    out = write_replan_report(tmp_path / "replan.html", setup, truth, f)
+    text = out.read_text()
+    assert "Replanning: wall" in text and "collided with the truth: no" in text
