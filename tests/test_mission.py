@@ -167,3 +167,20 @@ def test_estimates_in_a_current_come_from_the_piecewise_evaluator(tmp_path):
     power = float(r.setup.vehicle.power_w(1.0))
     assert up.energy_j == pytest.approx(power * up.time_s, rel=1e-6)
     assert r.t_s[-1] == pytest.approx(down.time_s + up.time_s)
+
+
+def test_a_goto_leg_into_a_goal_region_ends_on_its_nearest_boundary():
+    m = mission_from_dict({
+        "name": "region", "world": {"size": [80, 40, 20]}, "planner": "astar",
+        "start": {"point": [5, 20, 10]},
+        "legs": [{"type": "goto", "region": {"type": "box", "min": [50, 10, 5], "max": [70, 30, 15]}},
+                 {"type": "goto", "point": [75, 20, 10]}]})
+    r = plan_mission(m)
+    assert r.found
+    end = r.samples[int(np.argmax(r.leg_index == 1)) - 1]  # the last sample of the region leg
+    # A* on an empty grid ends on the region's face nearest the start: x within one voxel of 50
+    assert 50.0 <= end[0] <= 51.0 and 10 <= end[1] <= 30 and 5 <= end[2] <= 15
+    with pytest.raises(InputError) as e:
+        mission_from_dict({**m.model_dump(exclude_none=True), "legs": [
+            {"type": "goto", "point": [60, 20, 10], "region": {"type": "sphere", "centre": [60, 20, 10], "radius": 3}}]})
+    assert "legs" in e.value.field

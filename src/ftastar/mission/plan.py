@@ -23,6 +23,7 @@ from ..currents.travel import SpeedPlan, path_travel
 from ..errors import InputError
 from ..path.polyline import headings_and_pitch, polyline_length, resample_polyline
 from ..planners import make_planner
+from ..world.goal_region import representative_point
 from .joins import heading_join
 from .result import LegResult, MissionResult
 from .schema import GotoLeg, LoiterLeg, MissionSpec, SurfaceLeg, SurveyLeg
@@ -89,13 +90,16 @@ class _Planner:
             h, _ = headings_and_pitch(S)
             self.heading = float(h[-1])
 
-    def transit(self, row: _Row, goal: np.ndarray, speed: float, goal_heading: float | None = None) -> bool:
-        """Plan from the current pose to ``goal``; False (row marked ``no_path``) when the planner finds none."""
-        if np.linalg.norm(goal - self.pos) < 1e-6:
+    def transit(self, row: _Row, goal: np.ndarray, speed: float, goal_heading: float | None = None,
+                region: Any = None) -> bool:
+        """Plan from the current pose to ``goal`` (or into ``region``, a GoalRegion); False (row marked
+        ``no_path``) when the planner finds none."""
+        if np.linalg.norm(goal - self.pos) < 1e-6 or (region is not None and bool(region.contains(self.pos[None])[0])):
             return True
         setup = self.ms.setup
         problem = replace(setup.problem, start_m=self.pos.copy(), goal_m=np.asarray(goal, np.float64).copy(),
                           start_heading_rad=self.heading, goal_heading_rad=goal_heading)
+        problem.goal_region = region
         res = self.planner.plan(problem)
         stats = row.leg.details.setdefault("planner_runs", [])
         stats.append({"status": res.status, "expanded_nodes": res.expanded_nodes,
@@ -145,8 +149,13 @@ class _Planner:
         return v
 
     def goto(self, leg: GotoLeg, i: int) -> None:
-        goal = self.ms.resolve(leg, f"legs[{i}]")
         row = self.new_row(leg.name or f"goto {i}", "goto", self.speed_of(leg, i))
+        if leg.region is not None:
+            region = goal_region_in(self.world, leg.region, f"legs[{i}].region")
+            goal = representative_point(self.world, region, self.pos)
+            self.transit(row, goal, row.leg.speed_m_s, region=region)
+            return
+        goal = self.ms.resolve(leg, f"legs[{i}]")
         self.transit(row, goal, row.leg.speed_m_s)
 
     def loiter(self, leg: LoiterLeg, i: int) -> None:
@@ -486,3 +495,18 @@ def plan_mission(mission: MissionSpec, seed: int = 0, max_memory_bytes: int | st
         world, a speed above cruise, lat/lon without a geographic frame).
     """
     return plan_prepared(prepare_mission(mission, seed, max_memory_bytes))
+
+
+def goal_region_in(world: Any, spec: Any, field: str) -> Any:
+    """The GoalRegion of a leg's ``region`` spec in ``world``; InputError naming ``field`` when it has no free voxel."""
+    from ..errors import InputError
+    from ..world.goal_region import goal_voxels, region_from_spec
+
+    try:
+        region = region_from_spec(spec, world)
+        if len(goal_voxels(world, region).voxels()) == 0:
+            raise InputError(field, f"{region.describe()} holds no free voxel of the map (inside obstacles, the seabed "
+                                    "or outside the world)")
+    except InputError as err:
+        raise InputError(field if not err.field.startswith(field) else err.field, err.problem) from None
+    return region

@@ -19,6 +19,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 from ..errors import InputError
 from ..formatting import clip_message
 from ..world.geo_spec import CircleSpec, HazardSpec, PolygonSpec, polygon_problem
+from ..world.goal_region import GoalRegionSpec
 from ..yaml_io import load_yaml_file
 
 Vec3 = tuple[float, float, float]
@@ -99,13 +100,17 @@ class StartSpec(_Point):
 
 
 class GotoLeg(_Point, _Speed):
-    """Go to a point (planned transit)."""
+    """Go to a point, or into a goal region (planned transit; the planner ends on the region's cheapest voxel)."""
 
     type: Literal["goto"]
+    #: a goal region instead of a point (the scenario's ``goal_region:`` forms, docs/goal-regions.md)
+    region: GoalRegionSpec | None = None
 
     @model_validator(mode="after")
     def _check(self):
-        self._one(True)
+        if self.region is not None and self.has_point():
+            raise ValueError("give a point ('point' or 'latlon') or a 'region', not both")
+        self._one(self.region is None)
         return self
 
 
