@@ -264,7 +264,10 @@ def frame_json(setup: Setup, result: PlanResult, with_samples: bool = True) -> d
 
     ``frame`` (origin, surface, CRS), ``start_latlon``/``goal_latlon`` (``[lat, lon, depth]``),
     and with the samples: ``samples_latlon`` (``[lat, lon, depth]`` per sample, the count of
-    ``samples``) and ``samples_heading_bearing_deg`` (compass bearing from true north).
+    ``samples``) and ``samples_heading_bearing_deg`` (compass bearing from true north); for a found
+    path ``path_start_bearing_deg`` / ``path_end_bearing_deg`` and the requested
+    ``start_heading_requested_deg`` / ``goal_heading_requested_deg`` (the scenario's, from +x
+    counter-clockwise as given; None: free).
     """
     frame = frame_of(setup)
     out: dict[str, Any] = {}
@@ -275,6 +278,15 @@ def frame_json(setup: Setup, result: PlanResult, with_samples: bool = True) -> d
             out["samples_heading_bearing_deg"] = np.round(np.mod(90.0 - np.degrees(heading), 360.0), 3).tolist()
         else:
             out["samples_heading_bearing_deg"] = np.round(frame.compass_bearing_deg(heading, S[:, :2]), 3).tolist()
+    if result.found and result.headings_rad is not None and len(S):
+        # the path's end headings as bearings, beside the ones the scenario asked for (None: free)
+        ends = np.asarray(result.headings_rad, dtype=np.float64)[[0, -1]]
+        b = (np.mod(90.0 - np.degrees(ends), 360.0) if frame is None
+             else frame.compass_bearing_deg(ends, S[[0, -1], :2]))
+        out["path_start_bearing_deg"], out["path_end_bearing_deg"] = round(float(b[0]), 3), round(float(b[1]), 3)
+        for which in ("start", "goal"):
+            h = getattr(setup.problem, which + "_heading_rad")
+            out[which + "_heading_requested_deg"] = None if h is None else round(math.degrees(h), 6)
     if frame is None:
         return out
     out["frame"] = frame.describe()
