@@ -130,3 +130,23 @@ def test_frame_of_a_terrain_is_its_projection():
     np.testing.assert_allclose(depth, [10.0, 20.0, 30.0])
     with pytest.raises(InputError, match="datum"):
         frame_of(world, _scenario(datum={"lat": LAT0, "lon": LON0}))
+
+
+def test_start_and_goal_latlon_in_a_datum_world_go_through_the_frame():
+    from ftastar.pipeline import prepare
+    from ftastar.world.frames import frame_of
+    from ftastar.world.scenario import scenario_from_dict
+
+    d = {"name": "ll", "world": {"size": [200, 120, 40]}, "datum": {"lat": 48.2, "lon": -123.5},
+         "start_latlon": [48.2005, -123.4990, 10.0], "goal_latlon": [48.2004, -123.4980, 25.0]}
+    setup = prepare(scenario_from_dict(d))
+    frame = frame_of(setup)
+    for which, ll in (("start", d["start_latlon"]), ("goal", d["goal_latlon"])):
+        p = getattr(setup.problem, which + "_m")
+        back = frame.to_latlon(p)
+        # the endpoint check snaps to the voxel centre: within half a voxel diagonal of the asked position
+        assert np.linalg.norm(p - frame.from_latlon(*ll)) <= 0.87
+        assert abs(float(back[2]) - ll[2]) <= 0.5
+    with pytest.raises(InputError) as e:
+        prepare(scenario_from_dict({k: v for k, v in d.items() if k != "datum"}))
+    assert e.value.field == "start_latlon"

@@ -118,11 +118,14 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: in
                         sc.vehicle.conservative_inflation, base_dir=base_dir, storage=sc.world.storage or "auto",
                         scenario=sc)
     terrain: Any = world.terrain
-    frame_of(world, sc)  # a 'datum:' beside a geographic terrain is refused before any planning
+    frame = frame_of(world, sc)  # a 'datum:' beside a geographic terrain is refused before any planning
     region = goal_region_of(sc, world)
     # a goal region: resolve the start alone (the terrain checks a goal point the same way as the start)
     ends = sc if region is None else sc.model_copy(update={"goal": sc.start, "goal_latlon": sc.start_latlon})
-    start_in, goal_in = (ends.start, ends.goal) if terrain is None else terrain.resolve_endpoints(ends)
+    if terrain is None:
+        start_in, goal_in = (_local_endpoint(ends, w, frame) for w in ("start", "goal"))
+    else:
+        start_in, goal_in = terrain.resolve_endpoints(ends)
     start = world.check_endpoint("start", start_in)
     goal = world.check_endpoint("goal", goal_in) if region is None else representative_point(world, region, start)
     problem = PlanningProblem(world, start, goal, limits, sc.name, seed,
@@ -136,6 +139,18 @@ def prepare(scenario: Scenario | str | Path, seed: int = 0, max_memory_bytes: in
     timings = dict(world.timings)
     timings["world_total_s"] = time.perf_counter() - t0
     return Setup(sc, world, vehicle, limits, problem, timings, problem.current)
+
+
+def _local_endpoint(sc: Scenario, which: str, frame: Any) -> Any:
+    """``start``/``goal`` in metres: the point, or its ``*_latlon`` through the world's frame (a ``datum:``)."""
+    p = getattr(sc, which)
+    ll = getattr(sc, which + "_latlon")
+    if p is not None or ll is None:
+        return p
+    if frame is None:
+        raise InputError(f"{which}_latlon", "needs a geographic frame: a 'datum: {lat, lon}' or a terrain "
+                                            f"(or give '{which}' in metres)")
+    return frame.from_latlon(*ll)
 
 
 def scenario_current(sc: Scenario, world: World, problem: PlanningProblem):
