@@ -131,7 +131,7 @@ def test_a_point_in_an_obstacle_and_a_fast_leg_are_refused_before_planning():
 
 @pytest.mark.parametrize("joins", [True, False])
 def test_heading_joins_make_grid_planner_transits_leave_along_the_heading(joins):
-    """The improved FT-A*'s smoothing ignores start headings here: the mission's Dubins join supplies it."""
+    """Both ways a transit leaves along the heading: the mission's Dubins join, or the improved FT-A*'s own smoothing."""
     m = mission_from_dict({
         "name": "join", "world": {"size": [90, 80, 20], "origin": [0, 0, -20]}, "heading_joins": joins,
         "start": {"point": [10, 20, -10], "bearing_deg": 90},
@@ -147,7 +147,7 @@ def test_heading_joins_make_grid_planner_transits_leave_along_the_heading(joins)
         assert turn < 4.0  # chords of 0.5 m on a radius >= 8 m turn by < 4 deg
         assert r.setup.world.polyline_free(r.samples)
     else:
-        assert jump > 30.0  # the planner's own path turns on the spot
+        assert jump < 1.0  # the improved FT-A*'s smoothing starts on the problem's start heading itself
 
 
 def test_estimates_in_a_current_come_from_the_piecewise_evaluator(tmp_path):

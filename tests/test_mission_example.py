@@ -43,3 +43,12 @@ def test_harbour_survey_plans_exports_and_avoids_the_wreck(tmp_path):
                                     always_xy=True)
     x, y = to_local.transform(lon, lat)
     np.testing.assert_allclose(np.column_stack([x, y]), [[float(r["x_m"]), float(r["y_m"])] for r in rows], atol=0.1)
+
+
+@pytest.mark.slow
+def test_track_flies_the_whole_harbour_mission_clear_of_everything():
+    proc = run_cli(["track", str(EXAMPLE / "harbour-survey.yaml"), "--json"])
+    assert proc.returncode == 0, proc.stdout.decode()[-2000:] + proc.stderr.decode()
+    flight = json.loads(proc.stdout)["flight"]
+    assert flight["reached_goal"] and flight["reason"] != "collision"
+    assert flight["min_clearance_flown_m"] > 0.0

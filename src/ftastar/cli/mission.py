@@ -7,7 +7,7 @@ import json
 import time
 from pathlib import Path
 
-from ..errors import EXIT_NO_PATH, EXIT_OK
+from ..errors import EXIT_NO_PATH, EXIT_OK, InputError
 from ..outputs import atomic_path, write_text
 from .common import (
     add_max_memory,
@@ -118,3 +118,29 @@ def _flyable(result):
     S = result.samples
     keep = np.concatenate([[True], np.linalg.norm(np.diff(S, axis=0), axis=1) > 1e-9])
     return PlanResult("mission", "found", waypoints=S[result.waypoint & keep], samples=S[keep])
+
+
+def is_mission_file(path: str) -> bool:
+    """True when ``path`` is a YAML file whose top level has ``legs:`` (a mission, not a scenario)."""
+    from ..yaml_io import load_yaml_file
+
+    p = Path(path)
+    if p.suffix.lower() not in (".yaml", ".yml") or not p.is_file():
+        return False
+    try:
+        d = load_yaml_file(p)
+    except InputError:
+        return False  # the scenario loader reports the problem with the file
+    return isinstance(d, dict) and "legs" in d
+
+
+def fly_mission(args: argparse.Namespace) -> int:
+    """``ftastar track MISSION``: plan and fly a whole mission (``ftastar mission MISSION --fly``)."""
+    if getattr(args, "html", None):
+        raise InputError("--html", "is not written for a mission; use --out DIR (mission.json, mission.png)")
+    if args.planner and len(args.planner) > 1:
+        raise InputError("--planner", f"a mission flies one planner; got {len(args.planner)} ({', '.join(args.planner)})")
+    margs = argparse.Namespace(mission=args.scenario, planner=args.planner[0] if args.planner else None,
+                               seed=args.seed, json=args.json, out=args.out, export=args.export, fly=True,
+                               goal_tolerance=args.goal_tolerance, max_memory=args.max_memory, quiet=args.quiet)
+    return run(margs)

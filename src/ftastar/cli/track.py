@@ -38,7 +38,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     """Register the ``track`` command."""
     s = sub.add_parser(NAME, help="plan, then fly the path on the vehicle model (LOS guidance + PID)",
                        description="Plan a scenario, then fly the path on the 4-DOF vehicle model.")
-    s.add_argument("scenario", nargs="?", default="paper-6", help="YAML file or bundled name (default paper-6)")
+    s.add_argument("scenario", nargs="?", default="paper-6",
+                   help="YAML scenario file, bundled name (default paper-6), or a mission file (flown whole)")
     s.add_argument("--planner", action="append",
                    help="planner (repeat to compare several; the first decides the exit code)")
     s.add_argument("--param", action="append", metavar="KEY=VALUE",
@@ -73,6 +74,12 @@ def run(args: argparse.Namespace) -> int:
     params = parse_params(args.param)
     if wants_loop(args):
         return run_loop(args, params)
+    from .mission import fly_mission, is_mission_file
+
+    if is_mission_file(args.scenario):  # a mission file: plan and fly all of it (ftastar mission --fly)
+        if params:
+            raise InputError("--param", "is not taken with a mission file (the mission's planner section sets them)")
+        return fly_mission(args)
     check_dir_option(args.out, "--out", ("track.json", "trajectory.csv", "tracking_3d.png", "heading.png",
                                          "cross_track.png"))
     check_file_option(args.html, "--html")

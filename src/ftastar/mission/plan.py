@@ -97,8 +97,12 @@ class _Planner:
         if np.linalg.norm(goal - self.pos) < 1e-6 or (region is not None and bool(region.contains(self.pos[None])[0])):
             return True
         setup = self.ms.setup
+        # with heading joins the ends are bent onto the headings afterwards, by collision-checked Dubins curves
+        # (mission/joins.py); asking the planner's smoother for them too gives tight S-turns the vehicle
+        # cannot hold (measured on the harbour survey: 10.7 m cross-track into the wreck's zone, against 3.7 m)
+        ask_start, ask_goal = (None, None) if self.joins else (self.heading, goal_heading)
         problem = replace(setup.problem, start_m=self.pos.copy(), goal_m=np.asarray(goal, np.float64).copy(),
-                          start_heading_rad=self.heading, goal_heading_rad=goal_heading)
+                          start_heading_rad=ask_start, goal_heading_rad=ask_goal)
         problem.goal_region = region
         res = self.planner.plan(problem)
         stats = row.leg.details.setdefault("planner_runs", [])
