@@ -229,6 +229,25 @@ def _remaining(path: np.ndarray, s_cum: np.ndarray, s: float) -> np.ndarray:
 BUDGET_ESCALATION = (4.0, 16.0)
 
 
+#: At most this many go-arounds after passing the goal outside its tolerance.
+MAX_GO_AROUNDS = 2
+
+
+def _replan_event(replanner: Any, events: list, t_s: float, pose: np.ndarray, change: Any, budget_s: float,
+                  reason: str) -> Any:
+    """Replan from ``pose`` (x, y, z, heading) and record the event; returns the replanner's result."""
+    t_rp = time.perf_counter()
+    res = _replan_escalating(replanner, pose[:3].copy(), float(pose[3]), change, budget_s)
+    events.append(ReplanEvent(
+        t_s=t_s, position_m=pose[:3].copy(), heading_rad=float(pose[3]), reason=reason, status=res.status,
+        found=bool(res.found), replan_time_s=time.perf_counter() - t_rp,
+        update_time_s=float(getattr(change, "time_s", 0.0) or 0.0),
+        path_length_m=float(np.sum(np.linalg.norm(np.diff(res.samples, axis=0), axis=1))) if res.found else math.nan,
+        message=res.message, stats=dict(res.stats),
+        samples=np.asarray(res.samples if res.found else np.zeros((0, 3)))))
+    return res
+
+
 def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: float, change: Any,
                        budget_s: float) -> Any:
     """``replanner.replan``; when it stops at its budget, go on with larger budgets (D* Lite keeps its state).
@@ -363,6 +382,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     update_s = 0.0
     pending = None
     events: list[ReplanEvent] = []
+    go_arounds = 0
     pieces_t: list[np.ndarray] = []
     pieces_x: list[np.ndarray] = []
     energy = 0.0
@@ -402,18 +422,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                     cut, stop_reason = i, REASON_REPLAN_LIMIT
                     break
                 assert replanner is not None
-                t_rp = time.perf_counter()
-                res = _replan_escalating(replanner, pose[:3].copy(), float(pose[3]), pending, st.budget_s)
-                dt_rp = time.perf_counter() - t_rp
-                events.append(ReplanEvent(
-                    t_s=t_abs + float(T[i]), position_m=pose[:3].copy(), heading_rad=float(pose[3]),
-                    reason="path blocked in the updated map", status=res.status, found=bool(res.found),
-                    replan_time_s=dt_rp,
-                    update_time_s=float(getattr(pending, "time_s", 0.0) or 0.0),
-                    path_length_m=float(np.sum(np.linalg.norm(np.diff(res.samples, axis=0), axis=1)))
-                    if res.found else math.nan,
-                    message=res.message, stats=dict(res.stats),
-                    samples=np.asarray(res.samples if res.found else np.zeros((0, 3)))))
+                res = _replan_event(replanner, events, t_abs + float(T[i]), pose, pending, st.budget_s,
+                                    "path blocked in the updated map")
                 pending = None
                 cut = i
                 if not res.found:
@@ -423,6 +433,19 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 gains = gains_for(res)
                 state = np.concatenate([tr.eta[i], tr.nu[i]])
                 break
+        if cut is None and replanner is not None and tr.reason == "missed goal" and go_arounds < MAX_GO_AROUNDS \
+                and len(events) < st.max_replans:
+            # passed the goal outside the tolerance (a tight final approach): come round again from here
+            go_arounds += 1
+            i = len(T) - 1
+            res = _replan_event(replanner, events, t_abs + float(T[i]), tr.eta[i], pending, st.budget_s,
+                                "missed the goal: go around")
+            pending = None
+            if res.found:
+                cut = i
+                path = np.asarray(res.samples, dtype=np.float64)
+                gains = gains_for(res)
+                state = np.concatenate([tr.eta[i], tr.nu[i]])
         end = len(T) if cut is None else cut + 1
         pieces_t.append(t_abs + T[:end])
         pieces_x.append(np.hstack([tr.eta[:end], tr.nu[:end]]))
