@@ -52,21 +52,8 @@ def _gone(cur, step, shape):
 
 
 @njit(cache=True)
-def _cast(occ, o, d, length, out):
-    """Supercover walk of ``o -> o + length d`` (metres); returns (entry distance or inf, voxels recorded).
-
-    Visits exactly the voxels of :func:`ftastar.world.validity.segment_voxels` on that
-    segment, in the same order, until the first blocked voxel inside the grid
-    (recorded in ``out`` when it has rows).
-    """
-    origin = occ.origin
-    res = occ.resolution
-    shape = occ.shape
-    cur = np.empty(3, dtype=np.int64)
-    end = np.empty(3, dtype=np.int64)
-    step = np.empty(3, dtype=np.int64)
-    tmax = np.empty(3)
-    tdelta = np.empty(3)
+def _dda_init(origin, res, o, d, length, cur, end, step, tmax, tdelta):
+    """The DDA's start: voxel of ``o``, voxel of the segment's end, steps and parametric distances per axis."""
     for a in range(3):
         u0 = (o[a] - origin[a]) / res[a]
         u1 = (o[a] + length * d[a] - origin[a]) / res[a]
@@ -85,6 +72,25 @@ def _cast(occ, o, d, length, out):
             step[a] = 0
             tmax[a] = np.inf
             tdelta[a] = np.inf
+
+
+@njit(cache=True)
+def _cast(occ, o, d, length, out):
+    """Supercover walk of ``o -> o + length d`` (metres); returns (entry distance or inf, voxels recorded).
+
+    Visits exactly the voxels of :func:`ftastar.world.validity.segment_voxels` on that
+    segment, in the same order, until the first blocked voxel inside the grid
+    (recorded in ``out`` when it has rows).
+    """
+    origin = occ.origin
+    res = occ.resolution
+    shape = occ.shape
+    cur = np.empty(3, dtype=np.int64)
+    end = np.empty(3, dtype=np.int64)
+    step = np.empty(3, dtype=np.int64)
+    tmax = np.empty(3)
+    tdelta = np.empty(3)
+    _dda_init(origin, res, o, d, length, cur, end, step, tmax, tdelta)
     cap = out.shape[0]
     if cap > 0:
         out[0, 0] = cur[0]
@@ -224,24 +230,7 @@ def walk_interior(origin, res, shape, o, d, length, out, n_out):
     step = np.empty(3, dtype=np.int64)
     tmax = np.empty(3)
     tdelta = np.empty(3)
-    for a in range(3):
-        u0 = (o[a] - origin[a]) / res[a]
-        u1 = (o[a] + length * d[a] - origin[a]) / res[a]
-        du = u1 - u0
-        cur[a] = int(np.floor(u0))
-        end[a] = int(np.floor(u1))
-        if du > 0:
-            step[a] = 1
-            tmax[a] = (cur[a] + 1 - u0) / du
-            tdelta[a] = 1.0 / du
-        elif du < 0:
-            step[a] = -1
-            tmax[a] = (u0 - cur[a]) / -du
-            tdelta[a] = -1.0 / du
-        else:
-            step[a] = 0
-            tmax[a] = np.inf
-            tdelta[a] = np.inf
+    _dda_init(origin, res, o, d, length, cur, end, step, tmax, tdelta)
     cap = out.shape[0]
     n_steps = abs(end[0] - cur[0]) + abs(end[1] - cur[1]) + abs(end[2] - cur[2])
     it = 0
