@@ -105,16 +105,5 @@ def _add_sources(self, added: list, b_lo: np.ndarray, b_hi: np.ndarray, sub: np.
     grow = changed & (flat == FIELD_ZERO)
     k = int(grow.sum())
     if k:
-        reuse = self._free[:k]
-        self._free = self._free[len(reuse):]
-        k_new = k - len(reuse)
-        need = (self._used + k_new) * bv
-        if need > len(self._data):
-            grown = np.zeros(max(need, 2 * len(self._data)), dtype=np.float32)
-            grown[: self._used * bv] = self._data[: self._used * bv]
-            self._data = grown
-        slots = np.concatenate([reuse, np.arange(self._used, self._used + k_new, dtype=np.int32)])
-        self._data.reshape(-1, bv)[slots] = blocks[grow]
-        self._slot[bids[grow]] = slots
-        self._used += k_new
+        self.store_blocks(bids[grow], blocks[grow])
     return int(changed.sum())

@@ -487,19 +487,7 @@ class SafetyField:
         self._slot[bids[zero]] = FIELD_ZERO
         k = int(store.sum())
         if k:
-            bv = e**3
-            reuse = self._free[:k]
-            self._free = self._free[len(reuse):]
-            k_new = k - len(reuse)
-            need = (self._used + k_new) * bv
-            if need > len(self._data):
-                grown = np.zeros(max(need, 2 * len(self._data)), dtype=np.float32)
-                grown[: self._used * bv] = self._data[: self._used * bv]
-                self._data = grown
-            slots = np.concatenate([reuse, np.arange(self._used, self._used + k_new, dtype=np.int32)])
-            self._data.reshape(-1, bv)[slots] = blocks[store]
-            self._slot[bids[store]] = slots
-            self._used += k_new
+            self.store_blocks(bids[store], blocks[store])
             self.stats["filled_blocks"] += k
 
     def invalidate_box(self, lo_vox, hi_vox) -> int:
@@ -511,6 +499,23 @@ class SafetyField:
         from .field_update import invalidate_box
 
         return invalidate_box(self, lo_vox, hi_vox, _accumulate_window, _field_sources)
+
+    def store_blocks(self, bids: np.ndarray, blocks: np.ndarray) -> None:
+        """Give blocks ``bids`` (not stored yet) slots, freed ones first, and copy ``blocks`` (k, e^3) into them."""
+        k = len(bids)
+        bv = blocks.shape[1]
+        reuse = self._free[:k]
+        self._free = self._free[len(reuse):]
+        k_new = k - len(reuse)
+        need = (self._used + k_new) * bv
+        if need > len(self._data):
+            grown = np.zeros(max(need, 2 * len(self._data)), dtype=np.float32)
+            grown[: self._used * bv] = self._data[: self._used * bv]
+            self._data = grown
+        slots = np.concatenate([reuse, np.arange(self._used, self._used + k_new, dtype=np.int32)])
+        self._data.reshape(-1, bv)[slots] = blocks
+        self._slot[bids] = slots
+        self._used += k_new
 
     def fill_all(self) -> None:
         """Fill every block (e.g. before a pass that reads the whole field)."""
