@@ -37,7 +37,8 @@ def rows_of(db: str) -> list[dict]:
 
 def table(rows: list[dict]) -> str:
     lines = ["| flight | worlds | reached goal | collided with the truth | replans per world (mean / max) | "
-             "replan time p50 / p95 / max (s) | wall per world (s, median) |", "|---|---|---|---|---|---|---|"]
+             "replan time p50 / p95 / max (s) | wall per world (s, median) | back-offs | chart obstacles refuted "
+             "(of them charted right) |", "|---|---|---|---|---|---|---|---|---|"]
     fails: dict[str, Counter] = {}
     for label in sorted({r["planner"] for r in rows}):
         R = [r for r in rows if r["planner"] == label]
@@ -52,8 +53,12 @@ def table(rows: list[dict]) -> str:
         tt = (f"{np.percentile(times, 50):.3f} / {np.percentile(times, 95):.3f} / {times.max():.3f}"
               if len(times) else "-")
         wall = np.median([r["wall_s"] or 0.0 for r in flown])
+        backs = sum(int(r["m"].get("back_offs") or 0) for r in flown)
+        refuted = sum(int(r["m"].get("refuted") or 0) for r in flown)
+        right = sum(int(r["m"].get("refuted_correct") or 0) for r in flown)
         lines.append(f"| {label} | {len(flown)} | {reach} ({100 * reach / len(flown):.1f} %) | {col} "
-                     f"({100 * col / len(flown):.1f} %) | {np.mean(rp):.2f} / {max(rp)} | {tt} | {wall:.1f} |")
+                     f"({100 * col / len(flown):.1f} %) | {np.mean(rp):.2f} / {max(rp)} | {tt} | {wall:.1f} | "
+                     f"{backs} | {refuted} ({right}) |")
         fails[label] = Counter(str(r["m"].get("reason", "")).split(":")[0] for r in flown if not r["m"]["reached_goal"])
         other = [r for r in R if "reached_goal" not in r["m"]]
         if other:

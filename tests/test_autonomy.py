@@ -160,3 +160,37 @@ def test_replan_page_shows_prior_truth_sensed_and_each_replan(wall_flights, tmp_
     out = write_replan_report(tmp_path / "replan.html", setup, truth, f)
     text = out.read_text()
     assert "Replanning: wall" in text and "collided with the truth: no" in text
+
+
+def test_a_wall_sensed_before_departure_is_left_in_another_direction():
+    """The first ping (t = 0) shows a wall just ahead of the first plan's heading, too close to turn
+    away from at the turning radius; the scenario leaves the start heading free, so the vehicle
+    leaves in another direction instead of holding at the start."""
+    near_wall = {"type": "box", "min": [15.0, 22.0, 0.0], "max": [17.0, 80.0, 30.0]}
+    _setup, _truth, f = _fly(_scenario([near_wall], name="near-wall"), seed=1)
+    assert f.replans >= 1
+    first = f.events[0]
+    assert first.t_s == 0.0 and np.isnan(first.heading_rad) and first.found, first.message
+    assert f.reached_goal and not f.collided, f.reason
+    # it went round the open end of the wall (y < 22), not through it
+    P = f.eta[:, :3]
+    assert P[(P[:, 0] > 14.0) & (P[:, 0] < 18.0), 1].max() < 22.0 - f.body_radius_m
+
+
+def test_a_phantom_of_the_chart_is_refuted_and_a_real_obstacle_is_not():
+    """The chart holds a real box beside the route and a sphere on it that is not there; the sonar
+    sees through the sphere (free beams deep inside it) and the map drops it, while the real box,
+    whose face the beams end on, stays charted."""
+    real = {"type": "box", "min": [75.0, 45.0, 0.0], "max": [85.0, 55.0, 20.0]}
+    phantom = {"type": "sphere", "center": [55.0, 40.0, 10.0], "radius": 6.0}
+    d = {"name": "phantom", "world": {"size": SIZE, "resolution": 1.0, "obstacles": [real, phantom]},
+         "start": START, "goal": GOAL, "planner": {"name": "improved-ft-astar"}, "truth": {"obstacles": [real]}}
+    sc = scenario_from_dict(d)
+    setup, _truth, f = _fly(sc, seed=2)
+    assert f.reached_goal and not f.collided, f.reason
+    assert [r["index"] for r in f.refuted] == [1]
+    # the vehicle's map no longer blocks the phantom's centre; the real box is still blocked
+    assert bool(setup.world.is_free(np.array([[55.0, 40.0, 10.0]]))[0])
+    assert not bool(setup.world.is_free(np.array([[80.0, 50.0, 10.0]]))[0])
+    _, _, kept = _fly(sc, seed=2, refute_phantoms=False)
+    assert kept.refuted == []

@@ -33,6 +33,8 @@ REASON_NO_PATH = "no path in the updated map"
 REASON_REPLAN_LIMIT = "replan limit"
 REASON_HOLD = "no path in the updated map: holding"
 REASON_COLLISION = "collision"
+#: The reason of a replan after a back-off (a replan event's ``reason``).
+REASON_BACKED_OFF = "boxed in: backed off"
 
 
 @dataclass(frozen=True)
@@ -60,9 +62,13 @@ class ReplanSettings:
     max_replans : int
         Stop (reason ``"replan limit"``) after this many replans.
     time_limit_s : float or None
-        Flight time cap, s (default 4 x the prior path's time at the planned speed + 120 s).
+        Flight time cap, s (default 4 x the prior path's time at the planned speed + 120 s, extended
+        at every accepted replan to 4 x the new path's time at its speed + 120 s from then).
     dt : float
         Simulation step, s (a ping falls on the nearest step).
+    refute_phantoms : bool
+        Remove a prior obstacle from the map when the sonar sees through it
+        (:class:`~ftastar.autonomy.refute.PhantomRefuter`).
     """
 
     replan: bool = True
@@ -76,6 +82,7 @@ class ReplanSettings:
     max_replans: int = 200
     time_limit_s: float | None = None
     dt: float = 0.05
+    refute_phantoms: bool = True
 
 
 @dataclass
@@ -142,6 +149,7 @@ class ReplanFlight:
     replan_enabled: bool = True
     wall_time_s: float = 0.0
     update_time_s: float = 0.0
+    refuted: list[dict] = field(default_factory=list)
 
     @property
     def replans(self) -> int:
@@ -178,6 +186,7 @@ class ReplanFlight:
             "sensed_voxels": int(len(self.sensed_points_m)),
             "map_update_time_s": json_float(self.update_time_s),
             "map_errors": self.map_errors,
+            "refuted_obstacles": self.refuted,
             "sensor": self.sensor,
             "wall_time_s": json_float(self.wall_time_s),
             "history": [e.to_dict(with_history_samples) for e in self.events],
@@ -234,12 +243,17 @@ MAX_GO_AROUNDS = 2
 
 
 def _replan_event(replanner: Any, events: list, t_s: float, pose: np.ndarray, change: Any, budget_s: float,
-                  reason: str) -> Any:
-    """Replan from ``pose`` (x, y, z, heading) and record the event; returns the replanner's result."""
+                  reason: str, heading_free: bool = False) -> Any:
+    """Replan from ``pose`` (x, y, z, heading) and record the event; returns the replanner's result.
+
+    ``heading_free``: the vehicle has not left the start and the scenario leaves its start heading
+    free, so the replan may leave in any direction (the event's heading is then NaN).
+    """
     t_rp = time.perf_counter()
-    res = _replan_escalating(replanner, pose[:3].copy(), float(pose[3]), change, budget_s)
+    heading = math.nan if heading_free else float(pose[3])
+    res = _replan_escalating(replanner, pose[:3].copy(), None if heading_free else heading, change, budget_s)
     events.append(ReplanEvent(
-        t_s=t_s, position_m=pose[:3].copy(), heading_rad=float(pose[3]), reason=reason, status=res.status,
+        t_s=t_s, position_m=pose[:3].copy(), heading_rad=heading, reason=reason, status=res.status,
         found=bool(res.found), replan_time_s=time.perf_counter() - t_rp,
         update_time_s=float(getattr(change, "time_s", 0.0) or 0.0),
         path_length_m=float(np.sum(np.linalg.norm(np.diff(res.samples, axis=0), axis=1))) if res.found else math.nan,
@@ -248,7 +262,7 @@ def _replan_event(replanner: Any, events: list, t_s: float, pose: np.ndarray, ch
     return res
 
 
-def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: float, change: Any,
+def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: float | None, change: Any,
                        budget_s: float) -> Any:
     """``replanner.replan``; when it stops at its budget, go on with larger budgets (D* Lite keeps its state).
 
@@ -268,7 +282,7 @@ def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: floa
     if res.found or res.status == "limit":
         return res
     problem = dataclasses.replace(replanner.problem, start_m=np.asarray(position_m, dtype=np.float64),
-                                  start_heading_rad=float(heading_rad))
+                                  start_heading_rad=None if heading_rad is None else float(heading_rad))
     try:
         full = replanner.planner.plan(problem)
     except InputError:  # the vehicle's own voxel is blocked in the updated map: the fast replan's answer stands
@@ -276,7 +290,69 @@ def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: floa
     if full.found:
         full.stats["full_plan_after"] = res.message
         return full
+    # the kinodynamic search on length alone: a clearance-weighted search can spend its budget in
+    # tight water where a shorter flyable path exists; any flyable path beats holding
+    rescue = _length_only_rescue(replanner, problem)
+    if rescue is not None and rescue.found:
+        rescue.stats["full_plan_after"] = f"{res.message}; full plan: {full.message}"
+        return rescue
     return res
+
+
+#: Time budget of the length-only kinodynamic rescue after a failed replan, s.
+RESCUE_BUDGET_S = 20.0
+
+
+def _length_only_rescue(replanner: Any, problem: Any) -> Any:
+    """``hybrid-ft-astar`` with ``lam = 0`` (length only) from the vehicle's pose, or None if it cannot run."""
+    from ..planners.registry import make_planner
+
+    try:
+        return make_planner("hybrid-ft-astar", lam=0.0, max_time_s=RESCUE_BUDGET_S).plan(problem)
+    except InputError:
+        return None
+
+
+#: At most this many back-offs per flight, and the distance of one, in turning radii at cruise.
+MAX_BACK_OFFS = 2
+BACK_OFF_TURNING_RADII = 1.0
+
+
+@dataclass
+class _BackOff:
+    """A back-off flown (time from its start, s; states (n, 8)) and the replan from where it ended."""
+
+    t: np.ndarray
+    states: np.ndarray
+    result: Any
+    energy_j: float
+
+
+def _back_off_and_replan(setup: Any, world: Any, gains: Any, replanner: Any, events: list, state: np.ndarray,
+                         t_s: float, pending: Any, st: ReplanSettings) -> _BackOff | None:
+    """Back straight off (astern, heading and depth held) and replan from where the vehicle stops.
+
+    Tried when a replan finds no path from the vehicle's pose: a vehicle boxed in ahead by what
+    it has just sensed (every flyable turn blocked at its turning radius) has room behind it. The
+    back-off's whole track, the stopping run forward included, must keep the hull clear of the
+    map; otherwise (or when the replan from there fails too) None: the vehicle holds.
+    """
+    from ..vehicle.manoeuvres import back_off
+
+    radius = float(setup.limits.radius_m)
+    distance = BACK_OFF_TURNING_RADII * float(setup.limits.turning_radius_m)
+    current = None
+    if setup.current is not None:
+        from ..vehicle.simulate import checked_current_grid
+
+        current = checked_current_grid(setup.current, state[None, :3], 180.0, margin_m=distance + 10.0)
+    t, S = back_off(setup.vehicle, gains, state, distance, dt=st.dt, current=current, t0_s=t_s)
+    if len(S) < 2 or _predicted_contact(world, S[:, :3], radius) or not bool(np.all(world.is_free(S[::4, :3]))):
+        return None
+    energy = float(np.sum(setup.vehicle.power_w(np.abs(S[:-1, 4])))) * st.dt
+    res = _replan_event(replanner, events, t_s + float(t[-1]), S[-1, :4], pending, st.budget_s,
+                        REASON_BACKED_OFF)
+    return _BackOff(t=t, states=S, result=res, energy_j=energy)
 
 
 def _predicted_contact(world: Any, future_m: np.ndarray, radius_m: float) -> bool:
@@ -328,8 +404,10 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     from ..vehicle.loop import prepare_path
     from ..vehicle.report import controller_settings_of
     from ..vehicle.simulate import simulate_tracking
+    from ..world.store import build_block_occupancy
     from ..world.truth import prior_raw_world
     from ..world.update import apply_map_change
+    from .refute import PhantomRefuter
 
     st = settings or ReplanSettings()
     wall0 = time.perf_counter()
@@ -355,12 +433,25 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     length0 = float(np.sum(np.linalg.norm(np.diff(samples0, axis=0), axis=1)))
     deadline = st.time_limit_s if st.time_limit_s is not None else 4.0 * length0 / float(speed) + 120.0
 
+    def extended(deadline: float, t_now: float, result: Any) -> float:
+        """The default time cap, extended so an accepted replan gets 4 x its own time (+120 s) from now."""
+        if st.time_limit_s is not None:
+            return deadline
+        v = float(result.stats.get("planned_speed_m_s") or setup.limits.cruise_speed_m_s)
+        P = np.asarray(result.samples, dtype=np.float64)
+        return max(deadline, t_now + 4.0 * float(np.sum(np.linalg.norm(np.diff(P, axis=0), axis=1))) / v + 120.0)
+
     sonar = Sonar(spec, seed=st.seed)
     lmap = LogOddsMap(grid)
     # sensed voxels inside the prior's own (raw) obstacles and seabed are known already: leaving them
     # out keeps the sensed obstacle small (a sensed seabed is most of what a sonar sees)
-    known = prior_raw_world(setup.scenario).occupancy if st.replan else None
+    known_world = prior_raw_world(setup.scenario) if st.replan else None
+    known = known_world.occupancy if known_world is not None else None
     cloud_at = len(world.obstacles)
+    # the chart's obstacles are refuted by free-space evidence deep inside them (autonomy/refute.py)
+    refuter = (PhantomRefuter(grid, known_world.obstacles, range_noise_m=float(spec.range_noise_m))
+               if known_world is not None and st.refute_phantoms and len(known_world.obstacles) == cloud_at else None)
+    refuted: list[dict] = []
     replanner = None
     if st.replan:
         from ..planners.replan import Replanner
@@ -376,6 +467,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
 
     path = samples0
     state = None
+    free_start = setup.problem.start_heading_rad is None
     t_abs = 0.0
     next_ping = 0.0
     pings = 0
@@ -383,6 +475,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     pending = None
     events: list[ReplanEvent] = []
     go_arounds = 0
+    back_offs = 0
     pieces_t: list[np.ndarray] = []
     pieces_x: list[np.ndarray] = []
     energy = 0.0
@@ -396,11 +489,25 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
         T = tr.t
         cut = None
         stop_reason = None
+        backed = None
         if events and _predicted_contact(world, tr.eta[:, :3], radius):
             # the new path is free, but the vehicle cannot fly it clear of what it knows (a grid path
-            # climbing faster than the vehicle can): stop here rather than fly into it
-            cut, stop_reason = 0, f"{REASON_HOLD} at {fmt_point(tr.eta[0, :3])}: the replanned path cannot be flown clear " \
-                                  "of the map"
+            # climbing faster than the vehicle can): back off and replan, or stop here rather than fly into it
+            cut = 0
+            if replanner is not None and back_offs < MAX_BACK_OFFS:
+                backed = _back_off_and_replan(setup, world, gains, replanner, events,
+                                              np.concatenate([tr.eta[0], tr.nu[0]]), t_abs + float(T[0]), pending, st)
+                pending = None
+            if backed is not None:
+                back_offs += 1
+            if backed is not None and backed.result.found:
+                path = np.asarray(backed.result.samples, dtype=np.float64)
+                gains = gains_for(backed.result)
+                deadline = extended(deadline, t_abs + float(T[0]) + float(backed.t[-1]), backed.result)
+                state = backed.states[-1].copy()
+            else:  # (after a back-off, from where it stopped)
+                where = tr.eta[0, :3] if backed is None else backed.states[-1, :3]
+                stop_reason = f"{REASON_HOLD} at {fmt_point(where)}: the replanned path cannot be flown clear of the map"
         if st.replan and cut is None:
             while next_ping <= t_abs + T[-1] + 1e-9:
                 i = min(max(int(round((next_ping - t_abs) / st.dt)), 0), len(T) - 1)
@@ -409,11 +516,22 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 pings += 1
                 pitch = _look_pitch(path, s_cum, float(tr.progress_m[i]) + gains.lookahead_m, pose[:3])
                 delta = lmap.integrate(sonar.ping(truth.occupancy, pose[:3], float(pose[3]), pitch))
-                if len(delta.occupied) == 0 and len(delta.freed) == 0:
+                gone = refuter.observe(delta.cleared) if refuter is not None else []
+                if len(delta.occupied) == 0 and len(delta.freed) == 0 and not gone:
                     continue
                 t_up = time.perf_counter()
+                lo_m, hi_m = delta.lo_m, delta.hi_m
+                if gone:  # phantoms of the chart: out of the map, and what the sonar saw there counts as sensed
+                    assert refuter is not None and known_world is not None
+                    for k in gone:
+                        a, b = world.obstacles[k].aabb()
+                        lo_m, hi_m = np.minimum(lo_m, a), np.maximum(hi_m, b)
+                        world.obstacles[k] = SensedVoxels.from_voxels(grid, np.zeros((0, 3), dtype=np.int64))
+                        refuted.append({"index": int(k), "t_s": json_float(t_abs + float(T[i])),
+                                        "aabb_m": [[json_float(x) for x in a], [json_float(x) for x in b]]})
+                    known = build_block_occupancy(grid, refuter.remaining(), 0.0, known_world.terrain, 0.0)
                 world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels(), exclude=known)
-                pending = _merge(pending, apply_map_change(world, delta.lo_m, delta.hi_m))
+                pending = _merge(pending, apply_map_change(world, lo_m, hi_m))
                 update_s += time.perf_counter() - t_up
                 if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))) and \
                         not _predicted_contact(world, tr.eta[i:, :3], radius):
@@ -422,16 +540,29 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                     cut, stop_reason = i, REASON_REPLAN_LIMIT
                     break
                 assert replanner is not None
+                # before departure (the first ping, nothing flown yet) a vehicle whose start heading the
+                # scenario leaves free can still leave in any direction: the first plan's heading was
+                # only the prior map's choice
+                at_start = free_start and t_abs == 0.0 and i == 0
                 res = _replan_event(replanner, events, t_abs + float(T[i]), pose, pending, st.budget_s,
-                                    "path blocked in the updated map")
+                                    "path blocked in the updated map", heading_free=at_start)
                 pending = None
                 cut = i
+                if not res.found and not at_start and back_offs < MAX_BACK_OFFS:
+                    backed = _back_off_and_replan(setup, world, gains, replanner, events,
+                                                  np.concatenate([tr.eta[i], tr.nu[i]]), t_abs + float(T[i]), None, st)
+                    if backed is not None:
+                        back_offs += 1
+                        res = backed.result
                 if not res.found:
                     stop_reason = f"{REASON_NO_PATH}: {res.message}" if res.message else REASON_NO_PATH
                     break
                 path = np.asarray(res.samples, dtype=np.float64)
                 gains = gains_for(res)
-                state = np.concatenate([tr.eta[i], tr.nu[i]])
+                deadline = extended(deadline, t_abs + float(T[i]) + (float(backed.t[-1]) if backed else 0.0), res)
+                state = None if at_start else np.concatenate([tr.eta[i], tr.nu[i]])
+                if backed is not None:
+                    state = backed.states[-1].copy()
                 break
         if cut is None and replanner is not None and tr.reason == "missed goal" and go_arounds < MAX_GO_AROUNDS \
                 and len(events) < st.max_replans:
@@ -445,6 +576,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 cut = i
                 path = np.asarray(res.samples, dtype=np.float64)
                 gains = gains_for(res)
+                deadline = extended(deadline, t_abs + float(T[i]), res)
                 state = np.concatenate([tr.eta[i], tr.nu[i]])
         end = len(T) if cut is None else cut + 1
         pieces_t.append(t_abs + T[:end])
@@ -457,6 +589,12 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
             break
         energy += float(tr.energy_j) * (float(T[cut]) / max(float(T[-1]), 1e-12))  # the flown share
         t_abs += float(T[cut])
+        if backed is not None:  # the back-off flown before the replan (its first sample is the cut's)
+            pieces_t.append(t_abs + backed.t[1:])
+            pieces_x.append(backed.states[1:])
+            energy += backed.energy_j
+            t_abs += float(backed.t[-1])
+            next_ping = max(next_ping, t_abs)  # the sonar looks ahead again from where the vehicle stopped
         if progress is not None:
             progress(t_abs, f"replan {len(events)}")
         if stop_reason is not None:
@@ -484,5 +622,5 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
         collision_point=pos[hit[0]].copy() if collided else None,
         min_clearance_flown_m=float(np.min(clear)) if len(clear) else math.nan,
         t=t, eta=X[:, :4], nu=X[:, 4:], time_to_goal_s=t_goal, distance_flown_m=flown, energy_j=energy,
-        events=events, pings=pings, sensed_points_m=lmap.occupied_points_m(),
+        events=events, pings=pings, sensed_points_m=lmap.occupied_points_m(), refuted=refuted,
         wall_time_s=time.perf_counter() - wall0, update_time_s=update_s, **flight_base)

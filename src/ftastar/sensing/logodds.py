@@ -56,12 +56,16 @@ class MapDelta(NamedTuple):
     lo_m, hi_m : ndarray, float64, (3,)
         The metre box of the voxels of both lists (their outer faces); ``lo_m = +inf``,
         ``hi_m = -inf`` when nothing changed.
+    cleared : ndarray, int64, (C, 3)
+        Voxels whose log-odds fell to ``l_clear`` or below in this update (confidently free:
+        the evidence that refutes a prior map's obstacle there; not part of the box).
     """
 
     occupied: np.ndarray
     freed: np.ndarray
     lo_m: np.ndarray
     hi_m: np.ndarray
+    cleared: np.ndarray = np.zeros((0, 3), dtype=np.int64)
 
     @property
     def empty(self) -> bool:
@@ -105,6 +109,9 @@ class LogOddsMap:
     l_free : float
         An occupied voxel leaves the occupied state when its log-odds falls below
         ``l_free`` (``l_min <= l_free <= l_occ``; the gap is the hysteresis).
+    l_clear : float
+        A voxel counts as confidently free (``MapDelta.cleared``) when its log-odds falls to
+        ``l_clear`` (``l_min <= l_clear < 0``; default two misses and no echo).
 
     Attributes
     ----------
@@ -117,10 +124,12 @@ class LogOddsMap:
     """
 
     def __init__(self, grid: VoxelGrid, l_hit: float = 0.85, l_miss: float = -0.4, l_min: float = -2.0,
-                 l_max: float = 3.5, l_occ: float = 0.85, l_free: float = 0.0):
-        if not (l_hit > 0 and l_miss < 0 and l_min < 0 < l_max and 0 < l_occ <= l_max and l_min <= l_free <= l_occ):
+                 l_max: float = 3.5, l_occ: float = 0.85, l_free: float = 0.0, l_clear: float = -0.8):
+        if not (l_hit > 0 and l_miss < 0 and l_min < 0 < l_max and 0 < l_occ <= l_max and l_min <= l_free <= l_occ
+                and l_min <= l_clear < 0):
             raise ValueError("log-odds parameters need l_hit > 0 > l_miss, l_min < 0 < l_max, "
-                             "0 < l_occ <= l_max and l_min <= l_free <= l_occ")
+                             "0 < l_occ <= l_max, l_min <= l_free <= l_occ and l_min <= l_clear < 0")
+        self.l_clear = float(l_clear)
         self.grid = grid
         self.l_hit, self.l_miss, self.l_min, self.l_max = float(l_hit), float(l_miss), float(l_min), float(l_max)
         self.l_occ, self.l_free = float(l_occ), float(l_free)
@@ -254,21 +263,25 @@ class LogOddsMap:
         vox = self._unkey(keys)
         bid, loc = self._split(vox)
         slot = self._slots(bid)
-        new = np.clip(self.logodds[slot, loc] + delta, np.float32(self.l_min), np.float32(self.l_max))
+        old = self.logodds[slot, loc]
+        new = np.clip(old + delta, np.float32(self.l_min), np.float32(self.l_max))
         self.logodds[slot, loc] = new
+        lc = np.float32(self.l_clear + THRESHOLD_EPS)
+        cleared = np.sort(keys[(old > lc) & (new <= lc)])
         was = self.state[slot, loc] != 0
         became = ~was & (new >= np.float32(self.l_occ - THRESHOLD_EPS))
         left = was & (new < np.float32(self.l_free))
         self.state[slot[became], loc[became]] = 1
         self.state[slot[left], loc[left]] = 0
-        return self._delta(np.sort(keys[became]), np.sort(keys[left]))
+        return self._delta(np.sort(keys[became]), np.sort(keys[left]), cleared)
 
-    def _delta(self, occ_keys: np.ndarray, free_keys: np.ndarray) -> MapDelta:
+    def _delta(self, occ_keys: np.ndarray, free_keys: np.ndarray, cleared_keys: np.ndarray | None = None) -> MapDelta:
         occ = self._unkey(occ_keys)
         freed = self._unkey(free_keys)
+        cleared = self._unkey(cleared_keys) if cleared_keys is not None else np.zeros((0, 3), dtype=np.int64)
         both = np.concatenate([occ, freed])
         if len(both) == 0:
-            return MapDelta(occ, freed, np.full(3, np.inf), np.full(3, -np.inf))
+            return MapDelta(occ, freed, np.full(3, np.inf), np.full(3, -np.inf), cleared)
         g = self.grid
         return MapDelta(occ, freed, g.origin + both.min(axis=0) * g.resolution,
-                        g.origin + (both.max(axis=0) + 1) * g.resolution)
+                        g.origin + (both.max(axis=0) + 1) * g.resolution, cleared)

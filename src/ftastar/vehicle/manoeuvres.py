@@ -9,7 +9,7 @@ from numba import njit
 
 from ..currents.base import CurrentGrid
 from ..errors import InputError
-from .guidance import ControllerGains, heading_control, speed_control, sway_control
+from .guidance import ControllerGains, heading_control, heave_control, speed_control, sway_control
 from .loop import as_kernel_grid, no_current_grid
 from .model import AUV4DOF, P_TR_MAX, rk4_step, rk4_step_current, saturate_tau
 
@@ -67,6 +67,87 @@ def _turn_kernel(p, g, x0, u_d, n_settle, n_turn, dt, sign):
         out[i + 1] = state
     return out, taus
 
+
+
+@njit(cache=True)
+def _back_off_kernel(p, g, x0, u_back, distance, n_max, dt, grid, t0, has_current):
+    """Astern at ``u_back`` (< 0) on the heading and depth of ``x0`` until ``distance`` is covered, then stop.
+
+    Speed, heading, heave (w = 0) and, when fully actuated, sway autopilots; the run ends when the
+    horizontal distance from the start reaches ``distance`` and the surge speed has been brought back
+    to >= 0 (the speed reference switches to 0 there), or after ``n_max`` steps.
+    """
+    out = np.empty((n_max + 1, 8))
+    state = x0.copy()
+    work = np.zeros((5, 8))
+    tau = np.zeros(4)
+    tau_s = np.zeros(4)
+    i_u = 0.0
+    i_v = 0.0
+    i_w = 0.0
+    i_psi = 0.0
+    psi0 = x0[3]
+    out[0] = state
+    u_d = u_back
+    n = 0
+    for i in range(n_max):
+        if (state[0] - x0[0]) ** 2 + (state[1] - x0[1]) ** 2 >= distance * distance:
+            u_d = 0.0
+        if u_d == 0.0 and state[4] >= -1e-3:
+            break
+        u = state[4]
+        v = state[5]
+        r = state[7]
+        tau[0], i_u = speed_control(p, g, u_d, u, v, r, i_u, dt)
+        tau[1], i_v = sway_control(p, g, u, v, r, i_v, dt)
+        tau[2], i_w = heave_control(p, g, 0.0, state[6], i_w, dt)
+        tau[3], i_psi = heading_control(p, g, state[3], psi0, r, 0.0, i_psi, dt)
+        saturate_tau(tau, p, tau_s)
+        if has_current:
+            rk4_step_current(state, tau_s, p, dt, work, grid, t0 + i * dt)
+        else:
+            rk4_step(state, tau_s, p, dt, work)
+        out[i + 1] = state
+        n = i + 1
+    return out[:n + 1].copy()
+
+
+def back_off(vehicle: AUV4DOF, gains: ControllerGains, state0, distance_m: float, *, speed_m_s: float = 0.3,
+             dt: float = 0.05, time_limit_s: float = 180.0, current: CurrentGrid | None = None,
+             t0_s: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
+    """Back straight off: astern on the current heading and depth for ``distance_m`` metres, then stop.
+
+    What a vehicle does when the map shows it boxed in ahead (every flyable turn blocked): the
+    propeller astern (``T_u_reverse_max``) with the heading and depth held by the autopilots. The
+    run starts from the full state ``state0`` (a vehicle still making way forward is first
+    brought to a stop by the astern thrust), ends at rest (surge speed >= 0 after the reference
+    is set to 0 at ``distance_m``) or at ``time_limit_s``.
+
+    Parameters
+    ----------
+    vehicle : AUV4DOF
+    gains : ControllerGains
+    state0 : array_like (8,)
+        ``[x, y, z, psi, u, v, w, r]`` (m, rad, m/s, rad/s).
+    distance_m : float
+        Horizontal distance to back off, m (> 0).
+    speed_m_s : float
+        Astern speed, m/s (> 0; flown as surge ``-speed_m_s``).
+
+    Returns
+    -------
+    (t (n,), states (n, 8)) : the time from the start (s) and the states.
+    """
+    if not (distance_m > 0 and math.isfinite(distance_m)):
+        raise InputError("distance_m", f"must be a positive number of metres, got {distance_m!r}")
+    if not (0 < speed_m_s <= vehicle.max_speed_m_s):
+        raise InputError("speed_m_s", f"must be in (0, {vehicle.max_speed_m_s:.4g}] m/s, got {speed_m_s!r}")
+    x0 = np.array(state0, dtype=np.float64).reshape(8)
+    n_max = max(int(round(time_limit_s / dt)), 1)
+    grid = no_current_grid() if current is None else as_kernel_grid(current)
+    states = _back_off_kernel(vehicle.params_array(), gains.as_array(current is not None), x0, -float(speed_m_s),
+                              float(distance_m), n_max, float(dt), grid, float(t0_s), current is not None)
+    return np.arange(len(states)) * dt, states
 
 
 def simulate_open_loop(vehicle: AUV4DOF, state0, tau, duration_s: float, dt: float = 0.05, *,

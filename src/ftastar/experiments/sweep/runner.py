@@ -146,6 +146,7 @@ def _child_fly(msg: dict, scenario) -> dict:
     import numpy as np
 
     from ...autonomy import ReplanSettings, fly_with_replanning
+    from ...autonomy.loop import REASON_BACKED_OFF
     from ...formatting import jsonable
     from ...pipeline import prepare
     from ...world.truth import build_truth_world, map_errors, prior_raw_world
@@ -163,8 +164,15 @@ def _child_fly(msg: dict, scenario) -> dict:
     rt = d["replan_time_s"]
     metrics.update(replan_time_p50_s=rt["p50"], replan_time_p95_s=rt["p95"], replan_time_max_s=rt["max"],
                    replan_times_s=[float(x) for x in flight.replan_times_s()], reason=d["reason"], flight=msg["flight"])
+    refuted = [int(r["index"]) for r in flight.refuted]
+    metrics.update(back_offs=sum(e.reason == REASON_BACKED_OFF for e in flight.events), refuted=len(refuted))
     if scenario.truth is not None:
-        metrics["map_errors"] = {k: v for k, v in map_errors(scenario).items() if k.startswith("n_")}
+        errors = map_errors(scenario)
+        metrics["map_errors"] = {k: v for k, v in errors.items() if k.startswith("n_")}
+        # a refuted prior obstacle that the chart had right would be a false refutation (the dangerous kind)
+        wrong = {int(e["prior_index"]) for e in errors["shifted"] + errors["scaled"]} | \
+            {int(e["index"]) for e in errors["phantom"]}
+        metrics["refuted_correct"] = sum(k not in wrong for k in refuted)
     plan = flight.prior_plan
     if plan.found:
         metrics["length_m"] = float(np.sum(np.linalg.norm(np.diff(plan.samples, axis=0), axis=1)))
