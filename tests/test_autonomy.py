@@ -194,3 +194,21 @@ def test_a_phantom_of_the_chart_is_refuted_and_a_real_obstacle_is_not():
     assert not bool(setup.world.is_free(np.array([[80.0, 50.0, 10.0]]))[0])
     _, _, kept = _fly(sc, seed=2, refute_phantoms=False)
     assert kept.refuted == []
+
+
+def test_boxed_in_the_vehicle_backs_off_astern_and_goes_round():
+    """The start heading is fixed (east) and the first ping shows a wall 7 m ahead, too close to turn
+    away from: the vehicle backs off astern on its heading, then replans round the wall's open end."""
+    from ftastar.autonomy.loop import REASON_BACKED_OFF
+
+    wall = {"type": "box", "min": [37.0, 22.0, 0.0], "max": [39.0, 80.0, 30.0]}
+    d = {"name": "boxed-in", "world": {"size": SIZE, "resolution": 1.0, "obstacles": []},
+         "start": [30, 40, 10], "goal": GOAL, "start_heading_deg": 0.0, "planner": {"name": "improved-ft-astar"},
+         "truth": {"obstacles": [wall]}}
+    setup, _truth, f = _fly(scenario_from_dict(d), seed=1)
+    assert [e.reason for e in f.events].count(REASON_BACKED_OFF) >= 1
+    assert f.reached_goal and not f.collided, f.reason
+    assert f.nu[:, 0].min() < -0.2  # astern
+    assert f.eta[:, 0].min() < 30.0 - 10.0  # backed off about a turning radius behind the start
+    P = f.eta[:, :3]
+    assert P[(P[:, 0] > 36.0) & (P[:, 0] < 40.0), 1].max() < 22.0 - f.body_radius_m  # round the open end

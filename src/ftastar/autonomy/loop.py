@@ -334,8 +334,8 @@ def _back_off_and_replan(setup: Any, world: Any, gains: Any, replanner: Any, eve
 
     Tried when a replan finds no path from the vehicle's pose: a vehicle boxed in ahead by what
     it has just sensed (every flyable turn blocked at its turning radius) has room behind it. The
-    back-off's whole track, the stopping run forward included, must keep the hull clear of the
-    map; otherwise (or when the replan from there fails too) None: the vehicle holds.
+    back-off's whole track, the stopping run forward included, must keep the hull (plus half a
+    voxel) off the map's surfaces; otherwise None: the vehicle holds.
     """
     from ..vehicle.manoeuvres import back_off
 
@@ -347,7 +347,10 @@ def _back_off_and_replan(setup: Any, world: Any, gains: Any, replanner: Any, eve
 
         current = checked_current_grid(setup.current, state[None, :3], 180.0, margin_m=distance + 10.0)
     t, S = back_off(setup.vehicle, gains, state, distance, dt=st.dt, current=current, t0_s=t_s)
-    if len(S) < 2 or _predicted_contact(world, S[:, :3], radius) or not bool(np.all(world.is_free(S[::4, :3]))):
+    # an emergency manoeuvre: the hull (plus half a voxel for the map's resolution) must stay off the
+    # map's surfaces; the inflated map's extra safety margin is what the vehicle is already inside
+    keep_off = radius + 0.5 * float(np.max(world.grid.resolution))
+    if len(S) < 2 or float(np.min(world.clearance(np.ascontiguousarray(S[:, :3])))) < keep_off:
         return None
     energy = float(np.sum(setup.vehicle.power_w(np.abs(S[:-1, 4])))) * st.dt
     res = _replan_event(replanner, events, t_s + float(t[-1]), S[-1, :4], pending, st.budget_s,
