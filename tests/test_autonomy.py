@@ -205,7 +205,7 @@ def test_boxed_in_the_vehicle_backs_off_astern_and_goes_round():
     d = {"name": "boxed-in", "world": {"size": SIZE, "resolution": 1.0, "obstacles": []},
          "start": [30, 40, 10], "goal": GOAL, "start_heading_deg": 0.0, "planner": {"name": "improved-ft-astar"},
          "truth": {"obstacles": [wall]}}
-    setup, _truth, f = _fly(scenario_from_dict(d), seed=1)
+    _setup, _truth, f = _fly(scenario_from_dict(d), seed=1)
     assert [e.reason for e in f.events].count(REASON_BACKED_OFF) >= 1
     assert f.reached_goal and not f.collided, f.reason
     assert f.nu[:, 0].min() < -0.2  # astern

@@ -31,6 +31,12 @@ def _edge_cost(mode, length, eu, ev):
 
 def dijkstra_cost(world, field, mode, start, goal):
     """Cost of the shortest path on the explicit 26-connected graph (no corner cutting), scipy's Dijkstra."""
+    dist, shape = dijkstra_from(world, field, mode, start)
+    return float(dist[int(np.ravel_multi_index(tuple(np.asarray(goal) + 1), shape))])
+
+
+def dijkstra_from(world, field, mode, start):
+    """scipy's Dijkstra distances from ``start`` over the padded grid's flat indices, and the padded shape."""
     blocked = world.blocked.astype(bool)  # padded
     E = field.values if field is not None else np.zeros(blocked.shape, np.float32)
     shape = blocked.shape
@@ -60,8 +66,7 @@ def dijkstra_cost(world, field, mode, start, goal):
                 w.append(np.broadcast_to(_edge_cost(mode, length, eu, ev), u.shape) + 1e-300)
     g = coo_matrix((np.concatenate(w), (np.concatenate(rows), np.concatenate(cols))), shape=(blocked.size,) * 2).tocsr()
     s = int(np.ravel_multi_index(tuple(np.asarray(start) + 1), shape))
-    t = int(np.ravel_multi_index(tuple(np.asarray(goal) + 1), shape))
-    return float(dijkstra(g, indices=s)[t])
+    return dijkstra(g, indices=s), shape
 
 
 def _astar_cost_model(mode, field):
@@ -122,3 +127,47 @@ def test_unsupported_cost_is_refused():
     world = build_world(WorldSpec(size=SIZE, resolution=1.0, obstacles=[]), 0.5, 0.5, True)
     with pytest.raises(ValueError, match="COST_DISTANCE"):
         DStarLite(world, CostModel(mode=COST_TRAVEL), GOAL)
+
+
+def _dijkstra_to_set(world, field, mode, start, goal_vox):
+    """min over the goal voxels of scipy's Dijkstra distance from the start (the explicit graph above)."""
+    dist, shape = dijkstra_from(world, field, mode, start)
+    return float(dist[np.ravel_multi_index(tuple((np.asarray(goal_vox) + 1).T), shape)].min())
+
+
+@pytest.mark.parametrize("mode", [COST_DISTANCE, COST_RISK], ids=["distance", "risk"])
+def test_dstar_lite_to_a_goal_region_equals_dijkstra_to_the_set_after_changes(mode):
+    """A goal region: every goal voxel is a source of the backward search; the cost is the cheapest
+    goal voxel's, before and after map updates (oracle: Dijkstra to each goal voxel, and the A*
+    kernel's goal-set search)."""
+    from ftastar.world.goal_region import GoalVoxels
+
+    rng = np.random.default_rng(11 + mode)
+    world = build_world(WorldSpec(size=SIZE, resolution=1.0, obstacles=BASE), 0.5, 0.5, True)
+    field = safety_field(world, SafetyFieldParams(sigma_m=1.5), MOTION) if mode != COST_DISTANCE else None
+    lo = np.array([22, 18, 14])
+    box = np.ones((5, 7, 4), dtype=bool)
+    centres = world.grid.voxel_to_world(np.argwhere(box) + lo)
+    box.reshape(-1)[:] &= world.is_free(centres)
+    goal_set = GoalVoxels(lo=lo, mask=box)
+    goal_vox = goal_set.voxels()
+    ds = DStarLite(world, CostModel(mode=mode, node_cost=field, params=PARAMS[mode]), GOAL, goal_set=goal_set)
+    start = np.array([2, 2, 2])
+    for step in range(3):
+        r = ds.compute(start)
+        free_goals = goal_vox[world.is_free(world.grid.voxel_to_world(goal_vox))]
+        ref = _dijkstra_to_set(world, field, mode, start, free_goals)
+        a = space_for(world).search(start, GOAL, _astar_cost_model(mode, field), goal_set=goal_set)
+        assert r.status == "found" and r.cost == pytest.approx(ref, abs=1e-9) and r.cost == pytest.approx(a.cost, abs=1e-9)
+        end = r.path_vox[-1]
+        assert any((end == gv).all() for gv in free_goals) and tuple(r.path_vox[0]) == tuple(start)
+        # a sensed obstacle appears on the way to the region (and over part of it once)
+        start = r.path_vox[min(3, len(r.path_vox) - 2)]
+        ahead = world.grid.voxel_to_world(r.path_vox[min(9 if step != 1 else len(r.path_vox) - 1,
+                                                         len(r.path_vox) - 1)][None])[0]
+        ob = obstacle_from_spec({"type": "sphere", "center": (ahead + rng.normal(0, 1.0, 3)).tolist(),
+                                 "radius": float(rng.uniform(1.5, 2.5))})
+        world.obstacles.append(ob)
+        ds.update(apply_map_change(world, *change_box_of([ob])), start)
+        if not world.is_free(world.grid.voxel_to_world(start[None]))[0]:
+            break

@@ -82,3 +82,21 @@ def test_improved_ft_astar_honours_the_start_heading():
     assert res.found, res.message
     assert _heading_error_deg(float(res.headings_rad[0]), math.radians(90)) < 1e-6
     assert _heading_error_deg(float(res.headings_rad[-1]), 0.0) < 1e-6
+
+
+@pytest.mark.parametrize("planner, incremental", [("astar", True), ("astar", False), ("improved-ft-astar", True)])
+def test_replan_to_a_goal_region_ends_in_the_region_at_its_cheapest_voxel(planner, incremental):
+    """With a goal region the replanned path ends inside the region, at the voxel a goal-set search
+    reaches first -- not at the region's representative point (its free voxel nearest the start)."""
+    d = {**SCENARIO, "goal_region": {"type": "box", "min": [55, 20, 10], "max": [75, 75, 30]}}
+    d.pop("goal")
+    setup = prepare(scenario_from_dict(d))
+    rp = Replanner(setup, planner, incremental=incremental, budget_s=60)
+    pos = np.array([72.0, 5.0, 20.0])  # below the region's y = 20 face, far (24 m) from its point nearest the start
+    res = rp.replan(pos, 0.0)
+    assert res.found, res.message
+    end = res.samples[-1]
+    assert np.all(end >= [55 - 1e-9, 20 - 1e-9, 10 - 1e-9]) and np.all(end <= [75, 75, 30])
+    # the region's face y = 20 is ~15 m from this pose: the path ends there, not at the representative point
+    assert np.linalg.norm(setup.problem.goal_m - pos) > 22.0
+    assert np.linalg.norm(end - pos) < 19.0

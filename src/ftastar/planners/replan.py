@@ -198,14 +198,14 @@ class Replanner:
         s_vox = world.grid.world_to_voxel(start[None])[0]
         if self.incremental:
             if self.dstar is None:
-                self.dstar = DStarLite(world, self.cost, self.goal_vox)
+                self.dstar = DStarLite(world, self.cost, self.goal_vox, goal_set=problem.goal_voxels())
             elif change is not None:
                 stats["updated_vertices"] = self.dstar.update(change, s_vox)
             d = self.dstar.compute(s_vox, deadline_s=t0 + self.budget_s)
             status, voxels, cost, n_exp, t_search = d.status, d.path_vox, d.cost, d.expansions, d.time_s
             reason = d.limit_reason
         else:
-            o = space_for(world).search(s_vox, self.goal_vox, self._astar_cost())
+            o = space_for(world).search(s_vox, self.goal_vox, self._astar_cost(), goal_set=problem.goal_voxels())
             status, voxels, cost, n_exp, t_search = o.status, o.voxels, o.cost, o.expanded, o.search_time_s
             reason = o.limit_reason
         stats["grid_cost"] = float(cost)

@@ -90,13 +90,18 @@ class DStarLite:
         are not used (D* Lite needs a consistent heuristic).
     goal_vox : array_like, int (3,)
         The goal voxel (fixed for the object's life).
+    goal_set : GoalVoxels, optional
+        A goal region's voxels (:func:`ftastar.world.goal_region.goal_voxels`): the search ends
+        on any of them (each keeps rhs = 0, a multi-source backward search); ``goal_vox`` is then
+        not used.  Fixed for the object's life: goal voxels a map update blocks are no longer
+        reachable (a blocked voxel has no edges), voxels it frees are not added.
     connectivity : {26, 18, 6}
     max_state_bytes : int, optional
         Budget of the search state; default ``world.caches.max_state_bytes``.
     """
 
     def __init__(self, world, cost_model: CostModel, goal_vox, connectivity: int = 26,
-                 max_state_bytes: int | None = None):
+                 max_state_bytes: int | None = None, goal_set: Any = None):
         if cost_model.mode not in SUPPORTED_COSTS:
             raise ValueError(f"D* Lite runs COST_DISTANCE, COST_RISK and COST_PAPER; got cost mode {cost_model.mode}")
         self.world = world
@@ -111,6 +116,17 @@ class DStarLite:
         _, self.deltas, self.lengths, self.boxmask, _ = K.move_tables(occ.block, world.grid.resolution, connectivity)
         self.bv = int(np.prod(occ.block))
         self.goal = np.asarray(goal_vox, dtype=np.int64).reshape(3)
+        self.goal_set = goal_set
+        if goal_set is None:
+            t = self.goal + 1
+            self._gbox, self._gmask = np.concatenate([t, t]), np.ones(1, dtype=np.uint8)
+        else:
+            mask = np.asarray(goal_set.mask, dtype=bool)
+            if mask.ndim != 3 or not mask.any():
+                raise ValueError("a goal set needs a 3-D mask with at least one goal voxel")
+            lo = np.asarray(goal_set.lo, dtype=np.int64).reshape(3) + 1
+            self._gbox = np.concatenate([lo, lo + np.asarray(mask.shape, dtype=np.int64) - 1])
+            self._gmask = np.ascontiguousarray(mask.astype(np.uint8).ravel())
         self.max_state_bytes = max_state_bytes if max_state_bytes is not None else world.caches.max_state_bytes
         self._sslot = np.full(int(np.prod(occ.nblocks)), -1, dtype=np.int32)
         self._alloc = np.zeros(2, dtype=np.int64)
@@ -191,17 +207,25 @@ class DStarLite:
         b = int(np.ravel_multi_index(tuple(t // e), occ.nblocks))
         return b * self.bv + int(np.ravel_multi_index(tuple(t % e), tuple(int(v) for v in e)))
 
+    def _goal_tiled(self) -> np.ndarray:
+        """Tiled coordinates (K, 3) of the goal voxels."""
+        if self.goal_set is None:
+            return (self.goal + 1)[None, :]
+        lo = self._gbox[:3]
+        shape = tuple(int(v) for v in self._gbox[3:] - lo + 1)
+        return np.argwhere(self._gmask.reshape(shape) != 0) + lo
+
     def _init(self, start_t) -> str:
-        gt = self.goal + 1
-        why = self._ready(gt)
-        if why:
-            return why
-        gi = self._index(gt)
-        self._rhs[gi] = 0.0
-        self._cnt[D.C_VERSION] += 1
-        self._ver[gi] = self._cnt[D.C_VERSION]
-        h = float(np.linalg.norm((start_t - gt) * self.world.grid.resolution)) * self.hw
-        self._heap = D.heap_push(*self._heap, self._cnt, h, 0.0, self._node(gt), self._ver[gi])
+        for gt in self._goal_tiled():
+            why = self._ready(gt)
+            if why:
+                return why
+            gi = self._index(gt)
+            self._rhs[gi] = 0.0
+            self._cnt[D.C_VERSION] += 1
+            self._ver[gi] = self._cnt[D.C_VERSION]
+            h = float(np.linalg.norm((start_t - gt) * self.world.grid.resolution)) * self.hw
+            self._heap = D.heap_push(*self._heap, self._cnt, h, 0.0, self._node(gt), self._ver[gi])
         self._started = True
         self._last = start_t.copy()
         return ""
@@ -228,7 +252,6 @@ class DStarLite:
         e0 = int(self._cnt[D.C_EXPANDED])
         limit = np.int64(e0 + max_expansions if max_expansions else np.iinfo(np.int64).max)
         occ = self.world.occupancy
-        gt = self.goal + 1
         reason = ""
         chunk = CHUNK_EXPANSIONS if deadline_s is None else DEADLINE_CHUNK
         while True:
@@ -237,7 +260,8 @@ class DStarLite:
                 break
             fld = self._view()
             with deferred_signals():
-                st, *heap = D.dstar_compute(occ, fld, self.use_field, *_ints(start_t), *_ints(gt), self.deltas, self.lengths,
+                st, *heap = D.dstar_compute(occ, fld, self.use_field, *_ints(start_t), self._gbox, self._gmask, self.deltas,
+                                            self.lengths,
                                             self.boxmask, int(self.cost.mode), self.params, self.hw, self.km,
                                             self._sslot, self._alloc, self._g, self._rhs, self._ver, *self._heap,
                                             self._cnt, limit, chunk)
@@ -264,7 +288,8 @@ class DStarLite:
             return DStarResult(np.inf, np.empty((0, 3), np.int64), expanded, time.perf_counter() - t0, "limit", reason,
                                fill_s)
         fld = self._view()
-        tiled, cost = D.dstar_path(occ, fld, self.use_field, *_ints(start_t), *_ints(gt), self.deltas, self.lengths, self.boxmask,
+        tiled, cost = D.dstar_path(occ, fld, self.use_field, *_ints(start_t), self._gbox, self._gmask, self.deltas,
+                                   self.lengths, self.boxmask,
                                    int(self.cost.mode), self.params, self._sslot, self._g, self._rhs,
                                    int(4 * np.sum(self.world.grid.shape)) + 16)
         self._check_reads(fld)
@@ -312,8 +337,7 @@ class DStarLite:
                 bids = np.ravel_multi_index(tuple(idx.T), occ.nblocks)
                 self.source.fill_blocks(bids)
         fld = self._view()
-        gt = self.goal + 1
-        *heap, n = D.dstar_update_box(occ, fld, self.use_field, *_ints(start_t), *_ints(gt), lo_t, hi_t, self.deltas,
+        *heap, n = D.dstar_update_box(occ, fld, self.use_field, *_ints(start_t), self._gbox, self._gmask, lo_t, hi_t, self.deltas,
                                       self.lengths, self.boxmask, int(self.cost.mode), self.params, self.hw, self.km, self._sslot,
                                       self._g, self._rhs, self._ver, *self._heap, self._cnt)
         self._heap = tuple(heap)

@@ -53,6 +53,16 @@ TIE_TOL = 1e-9
 
 
 @njit(cache=True, inline="always")
+def _is_goal(gbox, gmask, x, y, z):
+    """Whether tiled (x, y, z) is a goal voxel: inside the inclusive tiled box ``gbox`` and set in ``gmask``."""
+    if x < gbox[0] or y < gbox[1] or z < gbox[2] or x > gbox[3] or y > gbox[4] or z > gbox[5]:
+        return False
+    gny = gbox[4] - gbox[1] + 1
+    gnz = gbox[5] - gbox[2] + 1
+    return gmask[((x - gbox[0]) * gny + (y - gbox[1])) * gnz + (z - gbox[2])] != 0
+
+
+@njit(cache=True, inline="always")
 def _decode(occ, node, bv):
     """(tiled x, y, z, block, local index) of a node id."""
     bx_, by_, bz_ = occ.block
@@ -219,9 +229,12 @@ def _update_vertex(g, rhs, ver, i, node, k1, k2, hk1, hk2, hn, hv, cnt):
 
 
 @njit(cache=True)
-def dstar_compute(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, boxmask, cost_mode, params, hw, km,
+def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths, boxmask, cost_mode, params, hw, km,
                   sslot, alloc, g, rhs, ver, hk1, hk2, hn, hv, cnt, max_expansions, chunk):
     """Run (a part of) ComputeShortestPath for the start at tiled (sx, sy, sz).
+
+    The goal set is ``gbox`` (int64[6], tiled inclusive box) and ``gmask`` (uint8, C order over
+    the box; a point goal is a one-voxel box with ``[1]``): every goal voxel keeps rhs = 0.
 
     Returns ``(status, hk1, hk2, hn, hv)``: ``ST_FOUND`` (done), ``ST_MORE`` (``chunk``
     expansions done, call again), ``ST_LIMIT`` (``cnt[C_EXPANDED] >= max_expansions``),
@@ -231,8 +244,6 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, 
     bv = np.int64(occ.block[0] * occ.block[1] * occ.block[2])
     res = occ.resolution
     stop_at = cnt[C_EXPANDED] + chunk
-    gb, gl = V.block_of(occ, gx, gy, gz)
-    goal = gb * bv + gl
     sb, sl = V.block_of(occ, sx, sy, sz)
     while True:
         # drop stale entries
@@ -297,10 +308,10 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, 
                 if over:
                     break
                 px, py, pz = ux, uy, uz  # underconsistent: u itself too
+            if _is_goal(gbox, gmask, px, py, pz):
+                continue
             pb, pl = V.block_of(occ, px, py, pz)
             p = pb * bv + pl
-            if p == goal:
-                continue
             pi = _index(sslot, bv, pb, pl)
             if over:
                 c = edge_cost(cost_mode, params, lengths[m], _field(fld, use_field, bv, pb, pl), eu) + gu
@@ -321,7 +332,7 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, 
 
 
 @njit(cache=True)
-def dstar_update_box(occ, fld, use_field, sx, sy, sz, gx, gy, gz, lo_t, hi_t, deltas, lengths, boxmask, cost_mode,
+def dstar_update_box(occ, fld, use_field, sx, sy, sz, gbox, gmask, lo_t, hi_t, deltas, lengths, boxmask, cost_mode,
                      params, hw, km, sslot, g, rhs, ver, hk1, hk2, hn, hv, cnt):
     """Re-evaluate rhs of every vertex with a search slot in the tiled box ``lo_t .. hi_t - 1`` and queue it.
 
@@ -331,8 +342,6 @@ def dstar_update_box(occ, fld, use_field, sx, sy, sz, gx, gy, gz, lo_t, hi_t, de
     bx_, by_, bz_ = occ.block
     bv = np.int64(bx_ * by_ * bz_)
     res = occ.resolution
-    gb, gl = V.block_of(occ, gx, gy, gz)
-    goal = gb * bv + gl
     n = 0
     for bx in range(lo_t[0] // bx_, (hi_t[0] - 1) // bx_ + 1):
         for by in range(lo_t[1] // by_, (hi_t[1] - 1) // by_ + 1):
@@ -347,7 +356,7 @@ def dstar_update_box(occ, fld, use_field, sx, sy, sz, gx, gy, gz, lo_t, hi_t, de
                             loc = ((x - bx * bx_) * by_ + (y - by * by_)) * bz_ + (z - bz * bz_)
                             node = b * bv + loc
                             i = base + loc
-                            if node == goal:
+                            if _is_goal(gbox, gmask, x, y, z):
                                 continue
                             r = compute_rhs(occ, fld, use_field, sslot, g, bv, deltas, lengths, boxmask, cost_mode,
                                             params, x, y, z)
@@ -363,7 +372,7 @@ def dstar_update_box(occ, fld, use_field, sx, sy, sz, gx, gy, gz, lo_t, hi_t, de
 
 
 @njit(cache=True)
-def dstar_path(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, boxmask, cost_mode, params, sslot, g,
+def dstar_path(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths, boxmask, cost_mode, params, sslot, g,
                rhs, max_len):
     """Tiled voxels from the start to the goal, each step to the successor minimising c + g; and the path's cost.
 
@@ -385,7 +394,7 @@ def dstar_path(occ, fld, use_field, sx, sy, sz, gx, gy, gz, deltas, lengths, box
         out[n, 1] = y
         out[n, 2] = z
         n += 1
-        if x == gx and y == gy and z == gz:
+        if _is_goal(gbox, gmask, x, y, z):
             return out[:n].copy(), cost
         if n > max_len:
             return out[:0].copy(), INF
