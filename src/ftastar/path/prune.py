@@ -16,6 +16,12 @@ values for equality, which real-valued fields never satisfy; we read it as "the
 shortcut is no more exposed than the original", with the tolerance ``tol``
 (unit-amplitude field units) a documented parameter.  The scan is greedy and
 farthest-first, compiled; the result never has more waypoints than the input.
+
+With a field the two conditions are checked in one walk that stops at the first
+blocked voxel or the first value above the bound
+(:func:`ftastar.world.validity.segment_within`): a lazily filled field is filled only
+up to where a shortcut is rejected, and a shortcut rejected once is not walked again
+after a fill.  The decisions are exactly those of the two full traversals.
 """
 
 from __future__ import annotations
@@ -23,10 +29,10 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..fields.safety import with_field_blocks
 from ..numba_cache import key_cache_on_sources
 from ..world.store import blocks_of_dense
-from ..world.validity import ZERO_FIELD, dense_field_view, segment_free, segment_max
+from ..world.validity import (NOT_WITHIN, WITHIN_UNKNOWN, ZERO_FIELD, dense_field_view, needed_blocks, segment_free,
+                              segment_max, segment_within)
 
 # kernels here inline compiled functions of these files: an edit to any of them recompiles them all
 key_cache_on_sources(__file__, ("dubins.py", "prune.py", "../world/validity.py"))
@@ -77,6 +83,81 @@ def prune_indices(occ, field, use_field, P, tol):
     return keep[:m].copy()
 
 
+@njit(cache=True)
+def _profile(field, occ, P):
+    """The original path's potential profile: ``max(0, segment_max)`` over each of its segments."""
+    n = P.shape[0]
+    seg_max = np.zeros(max(n - 1, 1))
+    for i in range(n - 1):
+        seg_max[i] = max(0.0, segment_max(field, occ, P[i], P[i + 1]))
+    return seg_max
+
+
+@njit(cache=True)
+def _prune_bounded(occ, field, P, tol, seg_max, keep, state, rejected):
+    """:func:`prune_indices` with the field, resumable: True when done, False when a pass needs blocks.
+
+    ``state = [kept so far, anchor]`` and ``keep`` carry the decisions taken (each final:
+    made on filled blocks only) across passes; ``rejected[j]`` marks the anchor's shortcuts
+    already refused.  At an anchor whose answer depends on an unfilled block, the scan
+    goes on to the first sure shortcut (recording the blocks the others need) and returns.
+    """
+    n = P.shape[0]
+    m = state[0]
+    a = state[1]
+    run = np.empty(n)
+    while a < n - 1:
+        cur = 0.0
+        run[a] = 0.0
+        for j in range(a + 1, n):
+            cur = max(cur, seg_max[j - 1])
+            run[j] = cur
+        nxt = a + 1
+        unknown = False
+        for j in range(n - 1, a + 1, -1):
+            if rejected[j]:
+                continue
+            r = segment_within(field, occ, P[a], P[j], run[j] + tol)
+            if r == NOT_WITHIN:
+                rejected[j] = True
+                continue
+            if r == WITHIN_UNKNOWN:
+                unknown = True
+                continue
+            nxt = j
+            break
+        if unknown:
+            break
+        keep[m] = nxt
+        m += 1
+        a = nxt
+        rejected[:] = False
+    state[0] = m
+    state[1] = a
+    return a >= n - 1
+
+
+def _prune_field(occ, P: np.ndarray, tol: float, view_of, fill) -> np.ndarray:
+    """Drive :func:`_prune_bounded` until no block is missing (``view_of()`` a FieldView, ``fill(ids)``)."""
+    n = len(P)
+    while True:
+        view = view_of()
+        view.need[0] = 0
+        seg_max = _profile(view, occ, P)
+        if view.need[0] == 0:
+            break
+        fill(needed_blocks(view))
+    keep = np.zeros(n, dtype=np.int64)
+    state = np.array([1, 0], dtype=np.int64)
+    rejected = np.zeros(n, dtype=np.bool_)
+    while True:
+        view = view_of()
+        view.need[0] = 0
+        if _prune_bounded(occ, view, P, tol, seg_max, keep, state, rejected):
+            return keep[:state[0]].copy()
+        fill(needed_blocks(view))
+
+
 def prune_waypoints(world, waypoints_m, field=None, tol: float = 0.02) -> np.ndarray:
     """Indices of the waypoints that survive redundant-node removal.
 
@@ -101,8 +182,12 @@ def prune_waypoints(world, waypoints_m, field=None, tol: float = 0.02) -> np.nda
         return np.arange(len(P))
     if field is None:
         return prune_indices(world.occupancy, ZERO_FIELD, False, P, float(tol))
+    occ = world.occupancy
     if isinstance(field, np.ndarray):
-        occ = world.occupancy
         view = dense_field_view(field) if occ.nblocks == (1, 1, 1) else blocks_of_dense(occ, world.grid, field)
-        return prune_indices(world.occupancy, view, True, P, float(tol))
-    return with_field_blocks(field, lambda view: prune_indices(world.occupancy, view, True, P, float(tol)))
+        return _prune_field(occ, P, float(tol), lambda: view, _no_fill)
+    return _prune_field(occ, P, float(tol), field.view, field.fill_blocks)
+
+
+def _no_fill(ids: np.ndarray) -> None:
+    raise AssertionError("a complete field has no unfilled block")

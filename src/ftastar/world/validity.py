@@ -241,11 +241,32 @@ def occupancy_box(occ, lo, hi):
 _MODE_FREE = 0  # stop at the first blocked (or outside) voxel
 _MODE_MAX = 1  # maximum of a field over the voxels inside the grid
 _MODE_LIST = 2  # record every voxel
+_MODE_BOUND = 3  # stop at a blocked voxel or a field value above ``thr``; note the first unfilled block
 
 
 @njit(cache=True, inline="always")
-def _visit(occ, field, mode, i, j, k, acc, out, n_out):
+def _visit_bound(occ, field, thr, i, j, k, unknown):
+    """One voxel of a bounded walk (:func:`segment_within`); returns (stop, first unfilled block or -1)."""
+    if voxel_blocked(occ, i, j, k):
+        return True, unknown
+    if unknown < 0:  # still reading the field: past an unfilled block only the occupancy is checked
+        b, loc = block_of(occ, i + 1, j + 1, k + 1)
+        s = field.slot[b]
+        if s >= 0:
+            bx_, by_, bz_ = occ.block
+            if float(field.data[np.int64(s) * (bx_ * by_ * bz_) + loc]) > thr:
+                return True, unknown
+        elif s == FIELD_UNFILLED or s == FIELD_REQUESTED:
+            unknown = b
+    return False, unknown
+
+
+@njit(cache=True, inline="always")
+def _visit(occ, field, mode, i, j, k, acc, out, n_out, thr):
     """One voxel of the traversal; returns (stop, acc, n_out)."""
+    if mode == _MODE_BOUND:
+        stop, n_out = _visit_bound(occ, field, thr, i, j, k, n_out)
+        return stop, acc, n_out
     if mode == _MODE_FREE:
         return voxel_blocked(occ, i, j, k), acc, n_out
     if mode == _MODE_MAX:
@@ -262,13 +283,14 @@ def _visit(occ, field, mode, i, j, k, acc, out, n_out):
 
 
 @njit(cache=True, inline="always")
-def _traverse(occ, p, q, field, mode, out):
+def _traverse(occ, p, q, field, mode, out, thr):
     """Exact supercover voxel traversal (Amanatides & Woo 1987) of the closed segment p -> q (metres).
 
     Visits the voxel of p, then at each boundary crossing every voxel of the box
     spanned by the current voxel and the next: where the segment passes exactly
     through a voxel edge or corner, all voxels sharing it are visited (the grid
-    search's no-corner-cutting rule).  Returns ``(stopped, acc, n_out)``.
+    search's no-corner-cutting rule).  Returns ``(stopped, acc, n_out)``
+    (:data:`_MODE_BOUND`: ``n_out`` is the first unfilled block met, -1 if none).
     """
     origin = occ.origin
     res = occ.resolution
@@ -298,8 +320,8 @@ def _traverse(occ, p, q, field, mode, out):
             tmax[a] = np.inf
             tdelta[a] = np.inf
     acc = -np.inf
-    n_out = 0
-    stop, acc, n_out = _visit(occ, field, mode, cur[0], cur[1], cur[2], acc, out, n_out)
+    n_out = -1 if mode == _MODE_BOUND else 0
+    stop, acc, n_out = _visit(occ, field, mode, cur[0], cur[1], cur[2], acc, out, n_out, thr)
     if stop:
         return True, acc, n_out
     n_steps = abs(end[0] - cur[0]) + abs(end[1] - cur[1]) + abs(end[2] - cur[2])
@@ -323,7 +345,7 @@ def _traverse(occ, p, q, field, mode, out):
                     if a == 0 and b == 0 and c == 0:
                         continue
                     stop, acc, n_out = _visit(occ, field, mode, cur[0] + a * s0, cur[1] + b * s1, cur[2] + c * s2,
-                                              acc, out, n_out)
+                                              acc, out, n_out, thr)
                     if stop:
                         return True, acc, n_out
         cur[0] += s0
@@ -350,7 +372,7 @@ _NO_OUT = np.zeros((0, 3), dtype=np.int64)
 @njit(cache=True)
 def segment_free(occ, p, q):
     """True if every voxel the closed segment p -> q (metres) touches is free (outside = blocked)."""
-    stopped, _, _ = _traverse(occ, p, q, _NO_FIELD, _MODE_FREE, _NO_OUT)
+    stopped, _, _ = _traverse(occ, p, q, _NO_FIELD, _MODE_FREE, _NO_OUT, 0.0)
     return not stopped
 
 
@@ -371,13 +393,45 @@ def segment_max(field, occ, p, q):
     outside the grid are skipped.  ``-inf`` if the segment lies wholly outside.  An
     unfilled block reads 0 and is recorded in ``field.need``.
     """
-    _, acc, _ = _traverse(occ, p, q, field, _MODE_MAX, _NO_OUT)
+    _, acc, _ = _traverse(occ, p, q, field, _MODE_MAX, _NO_OUT, 0.0)
     return acc
+
+
+#: Results of :func:`segment_within`.
+WITHIN = 0  # free, and the field is at most the bound on every voxel
+NOT_WITHIN = 1  # a voxel is blocked (or outside), or the field exceeds the bound on one
+WITHIN_UNKNOWN = 2  # free, and within the bound up to an unfilled block (recorded in ``field.need``)
+
+
+@njit(cache=True)
+def segment_within(field, occ, p, q, thr):
+    """Whether the segment p -> q (metres) is free and its field maximum at most ``thr``, in one walk.
+
+    The decision of ``segment_free(occ, p, q) and segment_max(field, occ, p, q) <= thr``
+    over the same voxels, but the walk stops at the first blocked voxel or the first
+    value above ``thr``.  Past the first unfilled block only the occupancy is checked:
+    if the segment is blocked further on the answer is :data:`NOT_WITHIN` (no field block
+    needed), otherwise that block is recorded in ``field.need`` and the answer is
+    :data:`WITHIN_UNKNOWN` (fill it and ask again).  Returns :data:`WITHIN`,
+    :data:`NOT_WITHIN` or :data:`WITHIN_UNKNOWN`.
+    """
+    stopped, _, b = _traverse(occ, p, q, field, _MODE_BOUND, _NO_OUT, thr)
+    if stopped:
+        return NOT_WITHIN
+    if b < 0:
+        return WITHIN
+    if field.slot[b] == FIELD_UNFILLED:
+        field.slot[b] = FIELD_REQUESTED  # record each block once
+        c = field.need[0]
+        if c < field.need.shape[0] - 1:
+            field.need[1 + c] = b
+        field.need[0] = c + 1
+    return WITHIN_UNKNOWN
 
 
 @njit(cache=True)
 def _segment_voxels(occ, p, q, out):
-    _, _, n = _traverse(occ, p, q, _NO_FIELD, _MODE_LIST, out)
+    _, _, n = _traverse(occ, p, q, _NO_FIELD, _MODE_LIST, out, 0.0)
     return n
 
 
