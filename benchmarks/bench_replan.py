@@ -8,8 +8,8 @@ The vehicle flies the current plan; every ``--every-m`` metres a new obstacle (a
 map is updated per block (``apply_map_change``) and both replanners replan from the vehicle's pose
 (position and heading) on the same world: the incremental one first (it pays for the field blocks
 the update reset; the from-scratch one then finds them filled, so the speed-up is if anything
-understated).  Prints a markdown table (latency p50 / p95 / max, expansions, update time, speed-up)
-and the peak RSS.  ``--quick``: 6 replans (a smoke test).
+understated).  Prints a markdown table (latency p50 / p95 / max; the search, pruning and smoothing
+parts of it; expansions, update time, speed-up) and the peak RSS.  ``--quick``: 6 replans (a smoke test).
 """
 
 from __future__ import annotations
@@ -90,7 +90,7 @@ def main(argv=None) -> int:
     assert heading is not None
     step_m = float(np.median(np.linalg.norm(np.diff(route, axis=0), axis=1)))
     rows: dict[str, list] = {k: [] for k in ("inc", "scr", "inc_exp", "scr_exp", "upd", "inc_search", "scr_search",
-                                             "same_cost")}
+                                             "inc_prune", "scr_prune", "inc_smooth", "scr_smooth", "same_cost")}
     k = 0
     fails = 0
     while len(rows["inc"]) < n_replans:
@@ -112,6 +112,9 @@ def main(argv=None) -> int:
         rows["scr_exp"].append(b.stats["expansions"])
         rows["inc_search"].append(a.stats["search_time_s"])
         rows["scr_search"].append(b.stats["search_time_s"])
+        for tag, r in (("inc", a), ("scr", b)):
+            rows[f"{tag}_prune"].append(r.stats.get("prune_s", float("nan")))
+            rows[f"{tag}_smooth"].append(r.stats.get("smooth_s", float("nan")))
         ca, cb = a.stats.get("grid_cost", float("nan")), b.stats.get("grid_cost", float("nan"))
         rows["same_cost"].append(bool(abs(ca - cb) <= 1e-9 * max(1.0, abs(cb))) if np.isfinite(cb) else ca == cb)
         res = a if a.found else b
@@ -130,6 +133,8 @@ def main(argv=None) -> int:
     print("|---|---|---|---|")
     for name, key in (("replan, incremental (s)", "inc"), ("replan, from scratch (s)", "scr"),
                       ("search, incremental (s)", "inc_search"), ("search, from scratch (s)", "scr_search"),
+                      ("pruning, incremental (s)", "inc_prune"), ("pruning, from scratch (s)", "scr_prune"),
+                      ("smoothing, incremental (s)", "inc_smooth"), ("smoothing, from scratch (s)", "scr_smooth"),
                       ("map update (s)", "upd"), ("expansions, incremental", "inc_exp"),
                       ("expansions, from scratch", "scr_exp")):
         v = rows[key]

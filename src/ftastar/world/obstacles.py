@@ -69,6 +69,23 @@ def _ellipsoid_sd(x, y, z, c, a, iterations):
     return out
 
 
+@njit(cache=True)
+def _box_sd(x, y, z, c, h):
+    """:meth:`Box.signed_distance` at 1-D points: the same operations in the same order, compiled."""
+    n = x.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        qx = abs(x[i] - c[0]) - h[0]
+        qy = abs(y[i] - c[1]) - h[1]
+        qz = abs(z[i] - c[2]) - h[2]
+        ox = max(qx, 0.0)
+        oy = max(qy, 0.0)
+        oz = max(qz, 0.0)
+        outside = np.sqrt(ox * ox + oy * oy + oz * oz)
+        out[i] = outside + min(max(max(qx, qy), qz), 0.0)
+    return out
+
+
 def _ellipsoid_mesh(centre, radii, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Mesh:
     """Latitude-longitude mesh of an axis-aligned ellipsoid: vertices (V, 3), triangles (T, 3)."""
     nu, nv = segments
@@ -197,6 +214,9 @@ class Box:
     def signed_distance(self, x, y, z):
         c = self.centre
         h = 0.5 * (np.asarray(self.max, float) - np.asarray(self.min, float))
+        if all(isinstance(v, np.ndarray) and v.ndim == 1 and v.dtype == np.float64 for v in (x, y, z)) \
+                and x.shape == y.shape == z.shape:
+            return _box_sd(x, y, z, c, h)  # points (the safety field's near voxels): compiled, same values
         qx = np.abs(x - c[0]) - h[0]
         qy = np.abs(y - c[1]) - h[1]
         qz = np.abs(z - c[2]) - h[2]
