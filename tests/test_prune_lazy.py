@@ -141,7 +141,7 @@ def test_lazy_pruning_keeps_the_reference_waypoints_and_fills_less(worlds, dense
 
 
 def test_field_of_every_primitive_equals_a_direct_evaluation():
-    """The field culled by bounding boxes and spheres equals the Gaussian of every voxel's exact distance."""
+    """The field (ellipsoid distances bounded, Gaussians in place) equals the Gaussian of every exact distance."""
     from types import SimpleNamespace
 
     from ftastar.world.grid import VoxelGrid
@@ -181,3 +181,17 @@ def test_block_field_filled_by_pruning_equals_the_dense_field(worlds, dense_fiel
     filled[f.view().slot >= 0] = True
     assert filled.any()
     assert np.array_equal(got[got != 0], dense_field[got != 0])
+
+
+def test_ellipsoid_distance_within_is_the_distance_up_to_the_bound():
+    rng = np.random.default_rng(4)
+    ob = Ellipsoid((1.0, 2.0, -1.0), (7.0, 2.0, 3.5))
+    P = rng.uniform(-40.0, 40.0, (20000, 3))
+    d = ob.signed_distance(P[:, 0], P[:, 1], P[:, 2])
+    for beyond in (0.5, 6.0, 20.0):
+        got = ob.distance_within(P[:, 0], P[:, 1], P[:, 2], beyond)
+        near = d <= beyond
+        assert near.sum() > 100 and (~near).sum() > 100
+        assert np.array_equal(got[near], d[near])  # exact wherever it is at most the bound
+        assert np.all((got[~near] == d[~near]) | (got[~near] == np.inf))  # elsewhere: the distance or inf
+        assert np.any(np.isinf(got[~near]))

@@ -32,10 +32,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numba import njit
 
 from ..world.grid import VoxelGrid
-from ..world.obstacles import iter_blocks, voxel_range
+from ..world.obstacles import Box, Cylinder, Ellipsoid, Sphere, iter_blocks, voxel_range
 from ..world.validity import FIELD_REQUESTED, FIELD_UNFILLED, FIELD_ZERO, FieldView, dense_field_view, need_array, needed_blocks
 
 
@@ -181,82 +180,37 @@ def _cut_limit(params: SafetyFieldParams, dcut: float) -> float:
     m = max(1e-6, 1e-5 / (2.0 * math.log(1.0 / params.cutoff)))
     return dcut * (1.0 + m)
 
-#: Primitives whose signed distance is the exact Euclidean distance outside, with a bounding radius
-#: about ``centre`` (metres): the distance is at least that to their box and ``|p - c| - radius``.
-_EXACT_OUTSIDE = {"sphere": lambda ob: float(ob.radius), "ellipsoid": lambda ob: float(max(ob.radii)),
-                  "box": lambda ob: 0.5 * float(np.linalg.norm(np.subtract(ob.max, ob.min))),
-                  "cylinder": lambda ob: float(math.hypot(ob.radius, 0.5 * (ob.z_max - ob.z_min)))}
+
+def _gaussian_in_place(d: np.ndarray, sigma_m, amplitude: float) -> np.ndarray:
+    """:func:`gaussian` computed in ``d`` (a fresh float64 array of the result's shape): the same operations."""
+    np.maximum(d, 0.0, out=d)
+    np.multiply(d, d, out=d)
+    np.negative(d, out=d)
+    np.divide(d, 2.0 * sigma_m * sigma_m, out=d)
+    np.exp(d, out=d)
+    if amplitude != 1.0:  # A * x is x itself for A = 1
+        np.multiply(d, amplitude, out=d)
+    return d
 
 
-@njit(cache=True)
-def _near_points(xs, ys, zs, lo, hi, c, radius, lim):
-    """The voxels of the slab ``xs x ys x zs`` (1-D axes, metres) that may lie within ``lim`` of a primitive.
+def _surface_potential(ob, xs, ys, zs, sig, A: float, lim: float) -> np.ndarray:
+    """``gaussian(ob.signed_distance(xs, ys, zs), sig, A)`` on a broadcast slab, wherever it reaches the cut-off.
 
-    A voxel is dropped when the distance to the primitive's bounding box or to its bounding
-    sphere (centre ``c``, ``radius``) exceeds ``lim``: both are lower bounds of an exact
-    Euclidean distance outside.  Returns the flat (C-order) indices and coordinates of the rest.
+    An ellipsoid's distance is computed only where a bound lets it come within ``lim``
+    (:meth:`~ftastar.world.obstacles.Ellipsoid.distance_within`; :func:`_cut_limit` of the
+    largest sigma's cut-off distance, so it bounds every voxel's): farther voxels read
+    ``inf``, whose Gaussian 0 the caller's cut-off gives them anyway.  The primitives'
+    distances are fresh arrays: the Gaussian is taken in place (the same operations).
     """
-    nx, ny, nz = xs.shape[0], ys.shape[0], zs.shape[0]
-    n = nx * ny * nz
-    idx = np.empty(n, dtype=np.int64)
-    X = np.empty(n)
-    Y = np.empty(n)
-    Z = np.empty(n)
-    m = 0
-    lim2 = lim * lim
-    for i in range(nx):
-        x = xs[i]
-        gx = max(max(lo[0] - x, x - hi[0]), 0.0)
-        for j in range(ny):
-            y = ys[j]
-            gy = max(max(lo[1] - y, y - hi[1]), 0.0)
-            gxy = gx * gx + gy * gy
-            if gxy > lim2:
-                continue
-            for k in range(nz):
-                z = zs[k]
-                gz = max(max(lo[2] - z, z - hi[2]), 0.0)
-                if gxy + gz * gz > lim2:
-                    continue
-                if np.sqrt((x - c[0]) ** 2 + (y - c[1]) ** 2 + (z - c[2]) ** 2) - radius > lim:
-                    continue
-                idx[m] = (i * ny + j) * nz + k
-                X[m] = x
-                Y[m] = y
-                Z[m] = z
-                m += 1
-    return idx[:m], X[:m], Y[:m], Z[:m]
-
-
-def _surface_potential(ob, xs, ys, zs, sig, A: float, lim: float) -> np.ndarray | None:
-    """``gaussian(ob.signed_distance(...), sig, A)`` on the broadcast slab, zero where it is below the cut-off.
-
-    Exactly the values of the full evaluation wherever they reach ``cutoff * A`` (the
-    caller zeroes the rest).  For the primitives of :data:`_EXACT_OUTSIDE` the exact distance
-    is computed only at the voxels :func:`_near_points` keeps, and the Gaussian only where the
-    distance is within ``lim`` (:func:`_cut_limit` of the largest sigma's cut-off distance, so
-    it bounds every voxel's); elementwise these are the same numpy operations as on the whole
-    slab.  None when no voxel of the slab comes within ``lim``.
-    """
-    shape = np.broadcast_shapes(np.shape(xs), np.shape(ys), np.shape(zs))
-    radius_of = _EXACT_OUTSIDE.get(getattr(ob, "kind", None))
-    if radius_of is None or type(ob).__module__ != "ftastar.world.obstacles" or len(shape) != 3:
-        return gaussian(ob.signed_distance(xs, ys, zs), sig, A)
-    lo, hi = ob.aabb()
-    idx, X, Y, Z = _near_points(np.ascontiguousarray(np.ravel(xs), dtype=np.float64),
-                                np.ascontiguousarray(np.ravel(ys), dtype=np.float64),
-                                np.ascontiguousarray(np.ravel(zs), dtype=np.float64),
-                                np.asarray(lo, dtype=np.float64), np.asarray(hi, dtype=np.float64),
-                                np.asarray(ob.centre, dtype=np.float64), radius_of(ob), lim)
-    if len(idx) == 0:
-        return None
-    d = np.asarray(ob.signed_distance(X, Y, Z), dtype=np.float64)
-    keep = d <= lim
-    idx = idx[keep]
-    e = np.zeros(shape)
-    s = sig if np.ndim(sig) == 0 else np.broadcast_to(sig, shape).reshape(-1)[idx]
-    e.reshape(-1)[idx] = gaussian(d[keep], s, A)
-    return e
+    if isinstance(ob, Ellipsoid):
+        d = ob.distance_within(xs, ys, zs, lim)
+    else:
+        d = ob.signed_distance(xs, ys, zs)
+    shape = np.broadcast_shapes(np.shape(xs), np.shape(ys), np.shape(zs), np.shape(sig))
+    if isinstance(ob, (Sphere, Box, Cylinder, Ellipsoid)) and isinstance(d, np.ndarray) and d.dtype == np.float64 \
+            and d.shape == shape and d.flags.owndata and d.flags.writeable:
+        return _gaussian_in_place(d, sig, A)
+    return gaussian(d, sig, A)
 
 
 def _field_sources(world) -> list:
@@ -286,8 +240,6 @@ def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: flo
             sig = local_sigma(params, motion, xs, ys, zs) if local and motion is not None else sigma
             if params.form == "surface" or not hasattr(ob, "centre"):
                 e = _surface_potential(ob, xs, ys, zs, sig, A, lim)
-                if e is None:
-                    continue
             else:
                 c = ob.centre
                 e = A * np.exp(-((xs - c[0]) ** 2 + (ys - c[1]) ** 2 + (zs - c[2]) ** 2) / (2 * sig * sig))

@@ -36,12 +36,19 @@ Mesh = tuple[np.ndarray, np.ndarray]
 
 
 @njit(cache=True)
-def _ellipsoid_sd(x, y, z, c, a, iterations):
-    """Signed distance to an axis-aligned ellipsoid (exact outside; see Ellipsoid)."""
+def _ellipsoid_sd(x, y, z, c, a, iterations, beyond):
+    """Signed distance to an axis-aligned ellipsoid (exact outside; see Ellipsoid).
+
+    A point whose distance is surely above ``beyond`` (metres; ``inf``: none) gets ``inf``
+    without the root finding: the distance outside is at least ``(k - 1) min(a)`` (the
+    ellipsoid grown by that ball lies inside its ``k``-scaled copy, on whose surface the
+    point is) and at least ``|p - c| - max(a)``.
+    """
     n = x.shape[0]
     out = np.empty(n)
     a0, a1, a2 = a[0], a[1], a[2]
     amin = min(a0, min(a1, a2))
+    amax = max(a0, max(a1, a2))
     for i in range(n):
         p0 = abs(x[i] - c[0])
         p1 = abs(y[i] - c[1])
@@ -49,6 +56,9 @@ def _ellipsoid_sd(x, y, z, c, a, iterations):
         k = np.sqrt((p0 / a0) ** 2 + (p1 / a1) ** 2 + (p2 / a2) ** 2)
         if k <= 1.0:
             out[i] = -(1.0 - k) * amin
+            continue
+        if (k - 1.0) * amin > beyond or np.sqrt(p0 * p0 + p1 * p1 + p2 * p2) - amax > beyond:
+            out[i] = np.inf
             continue
         # root t > 0 of F(t) = sum (a_j p_j / (t + a_j^2))^2 - 1: F is convex and decreasing,
         # so Newton from t = 0 (F > 0) converges monotonically from the left.
@@ -321,10 +331,18 @@ class Ellipsoid:
         return np.asarray(self.center, dtype=np.float64)
 
     def signed_distance(self, x, y, z):
+        return self.distance_within(x, y, z, np.inf)
+
+    def distance_within(self, x, y, z, beyond_m: float) -> np.ndarray:
+        """:meth:`signed_distance` where it may be at most ``beyond_m`` (metres); ``inf`` where it is surely more.
+
+        The root finding is skipped at points a cheap lower bound puts farther than
+        ``beyond_m`` (the safety field needs no distance past its cut-off).
+        """
         x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
         out = _ellipsoid_sd(np.ascontiguousarray(x).ravel(), np.ascontiguousarray(y).ravel(),
                             np.ascontiguousarray(z).ravel(), np.asarray(self.center, float),
-                            np.asarray(self.radii, float), self._iterations)
+                            np.asarray(self.radii, float), self._iterations, float(beyond_m))
         return out.reshape(x.shape)
 
     def aabb(self):
