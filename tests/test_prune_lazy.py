@@ -188,7 +188,7 @@ def test_ellipsoid_distance_within_is_the_distance_up_to_the_bound():
     ob = Ellipsoid((1.0, 2.0, -1.0), (7.0, 2.0, 3.5))
     P = rng.uniform(-40.0, 40.0, (20000, 3))
     d = ob.signed_distance(P[:, 0], P[:, 1], P[:, 2])
-    for beyond in (0.5, 6.0, 20.0):
+    for beyond in (3.0, 10.0, 25.0):
         got = ob.distance_within(P[:, 0], P[:, 1], P[:, 2], beyond)
         near = d <= beyond
         assert near.sum() > 100 and (~near).sum() > 100
