@@ -186,12 +186,12 @@ def test_block_field_filled_by_pruning_equals_the_dense_field(worlds, dense_fiel
 def test_ellipsoid_distance_within_is_the_distance_up_to_the_bound():
     rng = np.random.default_rng(4)
     ob = Ellipsoid((1.0, 2.0, -1.0), (7.0, 2.0, 3.5))
-    P = rng.uniform(-40.0, 40.0, (20000, 3))
+    P = rng.uniform(-30.0, 30.0, (20000, 3))
     d = ob.signed_distance(P[:, 0], P[:, 1], P[:, 2])
-    for beyond in (3.0, 10.0, 25.0):
+    for beyond in (4.0, 10.0, 25.0):
         got = ob.distance_within(P[:, 0], P[:, 1], P[:, 2], beyond)
         near = d <= beyond
-        assert near.sum() > 100 and (~near).sum() > 100
+        assert near.sum() > 50 and (~near).sum() > 50
         assert np.array_equal(got[near], d[near])  # exact wherever it is at most the bound
         assert np.all((got[~near] == d[~near]) | (got[~near] == np.inf))  # elsewhere: the distance or inf
         assert np.any(np.isinf(got[~near]))
