@@ -18,10 +18,9 @@ from ftastar.fields.safety import Motion, SafetyField, build_safety_field, gauss
 from ftastar.path.prune import prune_indices, prune_waypoints
 from ftastar.pipeline import prepare, run
 from ftastar.world.obstacles import Box, Cylinder, Ellipsoid, Sphere
-from ftastar.world.store import dense_field_from_blocks
-from ftastar.world.validity import (NOT_WITHIN, WITHIN, WITHIN_UNKNOWN, dense_field_view, segment_free, segment_max,
-                                    segment_within)
 from ftastar.world.scenario import scenario_from_dict
+from ftastar.world.store import dense_field_from_blocks
+from ftastar.world.validity import NOT_WITHIN, WITHIN, WITHIN_UNKNOWN, dense_field_view, segment_free, segment_max, segment_within
 
 PARAMS = SafetyFieldParams(sigma_m=3.0)
 MOTION = Motion(1.5, 0.2, (20.0, 0.0, 0.0))
@@ -118,7 +117,7 @@ def test_segment_within_asks_for_a_block_only_when_the_segment_is_free(worlds):
                 view = f.view()
                 view.need[0] = 0
                 full = with_field_blocks(SafetyField(w, PARAMS, MOTION),
-                                         lambda v: segment_max(v, w.occupancy, p, q))
+                                         lambda v, p=p, q=q: segment_max(v, w.occupancy, p, q))
                 # one block further on: settled if the field exceeds the bound there, otherwise it asks on
                 r = segment_within(view, w.occupancy, p, q, 0.5)
                 assert r != WITHIN or full <= 0.5

@@ -31,8 +31,16 @@ from numba import njit
 
 from ..numba_cache import key_cache_on_sources
 from ..world.store import blocks_of_dense
-from ..world.validity import (NOT_WITHIN, WITHIN_UNKNOWN, ZERO_FIELD, dense_field_view, needed_blocks, segment_free,
-                              segment_max, segment_within)
+from ..world.validity import (
+    NOT_WITHIN,
+    WITHIN_UNKNOWN,
+    ZERO_FIELD,
+    dense_field_view,
+    needed_blocks,
+    segment_free,
+    segment_max,
+    segment_within,
+)
 
 # kernels here inline compiled functions of these files: an edit to any of them recompiles them all
 key_cache_on_sources(__file__, ("dubins.py", "prune.py", "../world/validity.py"))

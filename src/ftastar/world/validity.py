@@ -256,7 +256,7 @@ def _visit_bound(occ, field, thr, i, j, k, unknown):
             bx_, by_, bz_ = occ.block
             if float(field.data[np.int64(s) * (bx_ * by_ * bz_) + loc]) > thr:
                 return True, unknown
-        elif s == FIELD_UNFILLED or s == FIELD_REQUESTED:
+        elif s != FIELD_ZERO:  # unfilled (or already requested)
             unknown = b
     return False, unknown
 
