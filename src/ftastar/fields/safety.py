@@ -207,8 +207,9 @@ def _surface_potential(ob, xs, ys, zs, sig, A: float, lim: float) -> np.ndarray:
     else:
         d = ob.signed_distance(xs, ys, zs)
     shape = np.broadcast_shapes(np.shape(xs), np.shape(ys), np.shape(zs), np.shape(sig))
+    # these primitives return a new array (or a reshaped view of one) that nothing else holds
     if isinstance(ob, (Sphere, Box, Cylinder, Ellipsoid)) and isinstance(d, np.ndarray) and d.dtype == np.float64 \
-            and d.shape == shape and d.flags.owndata and d.flags.writeable:
+            and d.shape == shape and d.flags.writeable:
         return _gaussian_in_place(d, sig, A)
     return gaussian(d, sig, A)
 

@@ -79,21 +79,44 @@ def _ellipsoid_sd(x, y, z, c, a, iterations, beyond):
     return out
 
 
+@njit(cache=True, inline="always")
+def _box_sd1(qx, qy, qz):
+    """Signed distance of a box from the per-axis excess ``|p - c| - h`` (the numpy form's operations)."""
+    ox = max(qx, 0.0)
+    oy = max(qy, 0.0)
+    oz = max(qz, 0.0)
+    return np.sqrt(ox * ox + oy * oy + oz * oz) + min(max(max(qx, qy), qz), 0.0)
+
+
 @njit(cache=True)
 def _box_sd(x, y, z, c, h):
     """:meth:`Box.signed_distance` at 1-D points: the same operations in the same order, compiled."""
     n = x.shape[0]
     out = np.empty(n)
     for i in range(n):
-        qx = abs(x[i] - c[0]) - h[0]
-        qy = abs(y[i] - c[1]) - h[1]
-        qz = abs(z[i] - c[2]) - h[2]
-        ox = max(qx, 0.0)
-        oy = max(qy, 0.0)
-        oz = max(qz, 0.0)
-        outside = np.sqrt(ox * ox + oy * oy + oz * oz)
-        out[i] = outside + min(max(max(qx, qy), qz), 0.0)
+        out[i] = _box_sd1(abs(x[i] - c[0]) - h[0], abs(y[i] - c[1]) - h[1], abs(z[i] - c[2]) - h[2])
     return out
+
+
+@njit(cache=True)
+def _box_sd_grid(x, y, z, c, h):
+    """:meth:`Box.signed_distance` on the grid ``x (nx, 1, 1) x y (1, ny, 1) x z (1, 1, nz)`` (1-D axes given)."""
+    out = np.empty((x.shape[0], y.shape[0], z.shape[0]))
+    for i in range(x.shape[0]):
+        qx = abs(x[i] - c[0]) - h[0]
+        for j in range(y.shape[0]):
+            qy = abs(y[j] - c[1]) - h[1]
+            for k in range(z.shape[0]):
+                out[i, j, k] = _box_sd1(qx, qy, abs(z[k] - c[2]) - h[2])
+    return out
+
+
+def _grid_axes(x, y, z) -> bool:
+    """True for float64 axes shaped ``(nx, 1, 1)``, ``(1, ny, 1)``, ``(1, 1, nz)`` (a block of voxel centres)."""
+    arrs = (x, y, z)
+    if not all(isinstance(v, np.ndarray) and v.dtype == np.float64 and v.ndim == 3 for v in arrs):
+        return False
+    return all(v.shape[b] == 1 for a, v in enumerate(arrs) for b in range(3) if b != a)
 
 
 def _ellipsoid_mesh(centre, radii, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Mesh:
@@ -226,7 +249,9 @@ class Box:
         h = 0.5 * (np.asarray(self.max, float) - np.asarray(self.min, float))
         if all(isinstance(v, np.ndarray) and v.ndim == 1 and v.dtype == np.float64 for v in (x, y, z)) \
                 and x.shape == y.shape == z.shape:
-            return _box_sd(x, y, z, c, h)  # points (the safety field's near voxels): compiled, same values
+            return _box_sd(x, y, z, c, h)  # points: compiled, the same values
+        if _grid_axes(x, y, z):
+            return _box_sd_grid(x.ravel(), y.ravel(), z.ravel(), c, h)  # a block of voxel centres: compiled
         qx = np.abs(x - c[0]) - h[0]
         qy = np.abs(y - c[1]) - h[1]
         qz = np.abs(z - c[2]) - h[2]
