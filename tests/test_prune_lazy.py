@@ -169,6 +169,12 @@ def test_box_distance_at_points_equals_the_broadcast_form():
     P = np.vstack([rng.uniform(-10.0, 10.0, (2000, 3)), np.round(rng.uniform(-5.0, 7.0, (500, 3)) * 2) / 2])
     x, y, z = (np.ascontiguousarray(P[:, i]) for i in range(3))
     assert np.array_equal(b.signed_distance(x, y, z), b.signed_distance(x[:, None], y[:, None], z[:, None])[:, 0])
+    # a block of voxel centres (the field's slabs): the same values as the numpy form on the full grid
+    xs, ys, zs = np.arange(-3.5, 9.0), np.linspace(-6.0, 8.0, 15), np.arange(0.5, 7.0, 0.5)
+    X, Y, Z = np.meshgrid(xs, ys, zs, indexing="ij")
+    got = b.signed_distance(xs[:, None, None], ys[None, :, None], zs[None, None, :])
+    assert np.array_equal(got, b.signed_distance(X.ravel(), Y.ravel(), Z.ravel()).reshape(X.shape))
+    assert np.array_equal(got, b.signed_distance(X[..., None], Y[..., None], Z[..., None])[..., 0])
 
 
 def test_block_field_filled_by_pruning_equals_the_dense_field(worlds, dense_field, grid_path):
