@@ -123,12 +123,12 @@ def test_segment_within_asks_for_a_block_only_when_the_segment_is_free(worlds):
                 assert r != WITHIN or full <= 0.5
 
 
-@pytest.mark.parametrize("tol", [0.0, 0.02])
+@pytest.mark.parametrize("tol", [-0.01, 0.0, 0.02])
 def test_lazy_pruning_keeps_the_reference_waypoints_and_fills_less(worlds, dense_field, grid_path, tol):
     w = worlds["sparse"]
     P = grid_path
     ref = _reference_prune(worlds["dense"], P, dense_field_view(dense_field), tol)
-    assert 2 < len(ref) < len(P) and ref != list(prune_waypoints(w, P, None))  # the field rule matters here
+    assert len(ref) < len(P) and ref != list(prune_waypoints(w, P, None))  # the field rule matters here
     lazy = SafetyField(w, PARAMS, MOTION)
     got = prune_waypoints(w, P, lazy, tol=tol)
     assert list(got) == ref

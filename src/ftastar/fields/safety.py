@@ -34,8 +34,9 @@ from typing import Any
 import numpy as np
 
 from ..world.grid import VoxelGrid
-from ..world.obstacles import Box, Cylinder, Ellipsoid, Sphere, iter_blocks, voxel_range
+from ..world.obstacles import iter_blocks, voxel_range
 from ..world.validity import FIELD_REQUESTED, FIELD_UNFILLED, FIELD_ZERO, FieldView, dense_field_view, need_array, needed_blocks
+from .surface_potential import cut_limit, gaussian, surface_potential
 
 
 @dataclass(frozen=True)
@@ -164,56 +165,6 @@ def cutoff_distance(params: SafetyFieldParams, sigma_eff_m: float) -> float:
     return sigma_eff_m * math.sqrt(2.0 * math.log(1.0 / params.cutoff))
 
 
-def gaussian(d_m, sigma_m: float, amplitude: float) -> np.ndarray:
-    """``A exp(-d^2 / (2 sigma^2))`` for distances ``d`` (clipped at 0 inside)."""
-    d = np.maximum(d_m, 0.0)
-    return amplitude * np.exp(-(d * d) / (2.0 * sigma_m * sigma_m))
-
-
-def _cut_limit(params: SafetyFieldParams, dcut: float) -> float:
-    """A distance (metres) past which the Gaussian is surely below the cut-off after float32 rounding.
-
-    At ``dcut (1 + m)`` the field is ``cutoff^((1 + m)^2) A <= cutoff A (1 - 2 m ln(1/cutoff))``;
-    ``m`` is chosen so that this is 1e-5 (relative) under the cut-off, far more than the float32
-    rounding (6e-8) and the exponential's error the comparison with the cut-off sees.
-    """
-    m = max(1e-6, 1e-5 / (2.0 * math.log(1.0 / params.cutoff)))
-    return dcut * (1.0 + m)
-
-
-def _gaussian_in_place(d: np.ndarray, sigma_m, amplitude: float) -> np.ndarray:
-    """:func:`gaussian` computed in ``d`` (a fresh float64 array of the result's shape): the same operations."""
-    np.maximum(d, 0.0, out=d)
-    np.multiply(d, d, out=d)
-    np.negative(d, out=d)
-    np.divide(d, 2.0 * sigma_m * sigma_m, out=d)
-    np.exp(d, out=d)
-    if amplitude != 1.0:  # A * x is x itself for A = 1
-        np.multiply(d, amplitude, out=d)
-    return d
-
-
-def _surface_potential(ob, xs, ys, zs, sig, A: float, lim: float) -> np.ndarray:
-    """``gaussian(ob.signed_distance(xs, ys, zs), sig, A)`` on a broadcast slab, wherever it reaches the cut-off.
-
-    An ellipsoid's distance is computed only where a bound lets it come within ``lim``
-    (:meth:`~ftastar.world.obstacles.Ellipsoid.distance_within`; :func:`_cut_limit` of the
-    largest sigma's cut-off distance, so it bounds every voxel's): farther voxels read
-    ``inf``, whose Gaussian 0 the caller's cut-off gives them anyway.  The primitives'
-    distances are fresh arrays: the Gaussian is taken in place (the same operations).
-    """
-    if isinstance(ob, Ellipsoid):
-        d = ob.distance_within(xs, ys, zs, lim)
-    else:
-        d = ob.signed_distance(xs, ys, zs)
-    shape = np.broadcast_shapes(np.shape(xs), np.shape(ys), np.shape(zs), np.shape(sig))
-    # these primitives return a new array (or a reshaped view of one) that nothing else holds
-    if isinstance(ob, (Sphere, Box, Cylinder, Ellipsoid)) and isinstance(d, np.ndarray) and d.dtype == np.float64 \
-            and d.shape == shape and d.flags.writeable:
-        return _gaussian_in_place(d, sig, A)
-    return gaussian(d, sig, A)
-
-
 def _field_sources(world) -> list:
     """The analytic sources of the field, in the order their contributions are added."""
     return list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
@@ -232,7 +183,7 @@ def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: flo
     grid: VoxelGrid = world.grid
     A = params.amplitude
     floor = np.float32(params.cutoff * A)
-    lim = _cut_limit(params, dcut)
+    lim = cut_limit(params.cutoff, dcut)
     off = np.zeros(3, dtype=np.int64) if window is None else window[0]
     evaluated = 0
     for ob in (sources if sources is not None else _field_sources(world)):
@@ -240,7 +191,7 @@ def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: flo
         for sl, xs, ys, zs in iter_blocks(grid, lo - dcut, hi + dcut, window=window):
             sig = local_sigma(params, motion, xs, ys, zs) if local and motion is not None else sigma
             if params.form == "surface" or not hasattr(ob, "centre"):
-                e = _surface_potential(ob, xs, ys, zs, sig, A, lim)
+                e = surface_potential(ob, xs, ys, zs, sig, A, lim)
             else:
                 c = ob.centre
                 e = A * np.exp(-((xs - c[0]) ** 2 + (ys - c[1]) ** 2 + (zs - c[2]) ** 2) / (2 * sig * sig))

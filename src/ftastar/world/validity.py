@@ -256,7 +256,10 @@ def _visit_bound(occ, field, thr, i, j, k, unknown):
             bx_, by_, bz_ = occ.block
             if float(field.data[np.int64(s) * (bx_ * by_ * bz_) + loc]) > thr:
                 return True, unknown
-        elif s != FIELD_ZERO:  # unfilled (or already requested)
+        elif s == FIELD_ZERO:
+            if thr < 0.0:  # a zero block reads 0 (a negative bound refuses it)
+                return True, unknown
+        else:  # unfilled (or already requested)
             unknown = b
     return False, unknown
 
