@@ -19,8 +19,8 @@ from ..world.obstacles import Box, Cylinder, Ellipsoid, Sphere
 __all__ = ["cut_limit", "gaussian", "surface_potential"]
 
 
-def gaussian(d_m, sigma_m: float, amplitude: float) -> np.ndarray:
-    """``A exp(-d^2 / (2 sigma^2))`` for distances ``d`` (clipped at 0 inside)."""
+def gaussian(d_m, sigma_m: float | np.ndarray, amplitude: float) -> np.ndarray:
+    """``A exp(-d^2 / (2 sigma^2))`` for distances ``d`` (metres, clipped at 0 inside); sigma (metres) may be per point."""
     d = np.maximum(d_m, 0.0)
     return amplitude * np.exp(-(d * d) / (2.0 * sigma_m * sigma_m))
 
