@@ -36,6 +36,7 @@ import numpy as np
 from ..world.grid import VoxelGrid
 from ..world.obstacles import iter_blocks, voxel_range
 from ..world.validity import FIELD_REQUESTED, FIELD_UNFILLED, FIELD_ZERO, FieldView, dense_field_view, need_array, needed_blocks
+from .surface_potential import cut_limit, gaussian, surface_potential
 
 
 @dataclass(frozen=True)
@@ -164,12 +165,6 @@ def cutoff_distance(params: SafetyFieldParams, sigma_eff_m: float) -> float:
     return sigma_eff_m * math.sqrt(2.0 * math.log(1.0 / params.cutoff))
 
 
-def gaussian(d_m, sigma_m: float, amplitude: float) -> np.ndarray:
-    """``A exp(-d^2 / (2 sigma^2))`` for distances ``d`` (clipped at 0 inside)."""
-    d = np.maximum(d_m, 0.0)
-    return amplitude * np.exp(-(d * d) / (2.0 * sigma_m * sigma_m))
-
-
 def _field_sources(world) -> list:
     """The analytic sources of the field, in the order their contributions are added."""
     return list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
@@ -188,6 +183,7 @@ def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: flo
     grid: VoxelGrid = world.grid
     A = params.amplitude
     floor = np.float32(params.cutoff * A)
+    lim = cut_limit(params.cutoff, dcut)
     off = np.zeros(3, dtype=np.int64) if window is None else window[0]
     evaluated = 0
     for ob in (sources if sources is not None else _field_sources(world)):
@@ -195,7 +191,7 @@ def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: flo
         for sl, xs, ys, zs in iter_blocks(grid, lo - dcut, hi + dcut, window=window):
             sig = local_sigma(params, motion, xs, ys, zs) if local and motion is not None else sigma
             if params.form == "surface" or not hasattr(ob, "centre"):
-                e = gaussian(ob.signed_distance(xs, ys, zs), sig, A)
+                e = surface_potential(ob, xs, ys, zs, sig, A, lim)
             else:
                 c = ob.centre
                 e = A * np.exp(-((xs - c[0]) ** 2 + (ys - c[1]) ** 2 + (zs - c[2]) ** 2) / (2 * sig * sig))

@@ -36,12 +36,19 @@ Mesh = tuple[np.ndarray, np.ndarray]
 
 
 @njit(cache=True)
-def _ellipsoid_sd(x, y, z, c, a, iterations):
-    """Signed distance to an axis-aligned ellipsoid (exact outside; see Ellipsoid)."""
+def _ellipsoid_sd(x, y, z, c, a, iterations, beyond):
+    """Signed distance to an axis-aligned ellipsoid (exact outside; see Ellipsoid).
+
+    A point whose distance is surely above ``beyond`` (metres; ``inf``: none) gets ``inf``
+    without the root finding: the distance outside is at least ``(k - 1) min(a)`` (the
+    ellipsoid grown by that ball lies inside its ``k``-scaled copy, on whose surface the
+    point is) and at least ``|p - c| - max(a)``.
+    """
     n = x.shape[0]
     out = np.empty(n)
     a0, a1, a2 = a[0], a[1], a[2]
     amin = min(a0, min(a1, a2))
+    amax = max(a0, max(a1, a2))
     for i in range(n):
         p0 = abs(x[i] - c[0])
         p1 = abs(y[i] - c[1])
@@ -49,6 +56,9 @@ def _ellipsoid_sd(x, y, z, c, a, iterations):
         k = np.sqrt((p0 / a0) ** 2 + (p1 / a1) ** 2 + (p2 / a2) ** 2)
         if k <= 1.0:
             out[i] = -(1.0 - k) * amin
+            continue
+        if (k - 1.0) * amin > beyond or np.sqrt(p0 * p0 + p1 * p1 + p2 * p2) - amax > beyond:
+            out[i] = np.inf
             continue
         # root t > 0 of F(t) = sum (a_j p_j / (t + a_j^2))^2 - 1: F is convex and decreasing,
         # so Newton from t = 0 (F > 0) converges monotonically from the left.
@@ -67,6 +77,46 @@ def _ellipsoid_sd(x, y, z, c, a, iterations):
         d2 = p2 - a2 * a2 * p2 / (t + a2 * a2)
         out[i] = np.sqrt(d0 * d0 + d1 * d1 + d2 * d2)
     return out
+
+
+@njit(cache=True, inline="always")
+def _box_sd1(qx, qy, qz):
+    """Signed distance of a box from the per-axis excess ``|p - c| - h`` (the numpy form's operations)."""
+    ox = max(qx, 0.0)
+    oy = max(qy, 0.0)
+    oz = max(qz, 0.0)
+    return np.sqrt(ox * ox + oy * oy + oz * oz) + min(max(max(qx, qy), qz), 0.0)
+
+
+@njit(cache=True)
+def _box_sd(x, y, z, c, h):
+    """:meth:`Box.signed_distance` at 1-D points: the same operations in the same order, compiled."""
+    n = x.shape[0]
+    out = np.empty(n)
+    for i in range(n):
+        out[i] = _box_sd1(abs(x[i] - c[0]) - h[0], abs(y[i] - c[1]) - h[1], abs(z[i] - c[2]) - h[2])
+    return out
+
+
+@njit(cache=True)
+def _box_sd_grid(x, y, z, c, h):
+    """:meth:`Box.signed_distance` on the grid ``x (nx, 1, 1) x y (1, ny, 1) x z (1, 1, nz)`` (1-D axes given)."""
+    out = np.empty((x.shape[0], y.shape[0], z.shape[0]))
+    for i in range(x.shape[0]):
+        qx = abs(x[i] - c[0]) - h[0]
+        for j in range(y.shape[0]):
+            qy = abs(y[j] - c[1]) - h[1]
+            for k in range(z.shape[0]):
+                out[i, j, k] = _box_sd1(qx, qy, abs(z[k] - c[2]) - h[2])
+    return out
+
+
+def _grid_axes(x, y, z) -> bool:
+    """True for float64 axes shaped ``(nx, 1, 1)``, ``(1, ny, 1)``, ``(1, 1, nz)`` (a block of voxel centres)."""
+    arrs = (x, y, z)
+    if not all(isinstance(v, np.ndarray) and v.dtype == np.float64 and v.ndim == 3 for v in arrs):
+        return False
+    return all(v.shape[b] == 1 for a, v in enumerate(arrs) for b in range(3) if b != a)
 
 
 def _ellipsoid_mesh(centre, radii, segments: tuple[int, int] = SPHERE_SEGMENTS) -> Mesh:
@@ -197,6 +247,11 @@ class Box:
     def signed_distance(self, x, y, z):
         c = self.centre
         h = 0.5 * (np.asarray(self.max, float) - np.asarray(self.min, float))
+        if all(isinstance(v, np.ndarray) and v.ndim == 1 and v.dtype == np.float64 for v in (x, y, z)) \
+                and x.shape == y.shape == z.shape:
+            return _box_sd(x, y, z, c, h)  # points: compiled, the same values
+        if _grid_axes(x, y, z):
+            return _box_sd_grid(x.ravel(), y.ravel(), z.ravel(), c, h)  # a block of voxel centres: compiled
         qx = np.abs(x - c[0]) - h[0]
         qy = np.abs(y - c[1]) - h[1]
         qz = np.abs(z - c[2]) - h[2]
@@ -301,10 +356,18 @@ class Ellipsoid:
         return np.asarray(self.center, dtype=np.float64)
 
     def signed_distance(self, x, y, z):
+        return self.distance_within(x, y, z, np.inf)
+
+    def distance_within(self, x, y, z, beyond_m: float) -> np.ndarray:
+        """:meth:`signed_distance` where it may be at most ``beyond_m`` (metres); ``inf`` where it is surely more.
+
+        The root finding is skipped at points a cheap lower bound puts farther than
+        ``beyond_m`` (the safety field needs no distance past its cut-off).
+        """
         x, y, z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
         out = _ellipsoid_sd(np.ascontiguousarray(x).ravel(), np.ascontiguousarray(y).ravel(),
                             np.ascontiguousarray(z).ravel(), np.asarray(self.center, float),
-                            np.asarray(self.radii, float), self._iterations)
+                            np.asarray(self.radii, float), self._iterations, float(beyond_m))
         return out.reshape(x.shape)
 
     def aabb(self):
