@@ -189,6 +189,10 @@ def test_a_phantom_of_the_chart_is_refuted_and_a_real_obstacle_is_not():
     setup, _truth, f = _fly(sc, seed=2)
     assert f.reached_goal and not f.collided, f.reason
     assert [r["index"] for r in f.refuted] == [1]
+    from ftastar.cli.track_replan import summary_lines
+
+    assert f.to_dict()["refuted_obstacles"][0]["index"] == 1
+    assert any("refuted by the sonar: 1 of the chart's obstacles (index 1)" in line for line in summary_lines(f.to_dict()))
     # the vehicle's map no longer blocks the phantom's centre; the real box is still blocked
     assert bool(setup.world.is_free(np.array([[55.0, 40.0, 10.0]]))[0])
     assert not bool(setup.world.is_free(np.array([[80.0, 50.0, 10.0]]))[0])

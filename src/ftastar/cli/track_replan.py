@@ -65,7 +65,9 @@ def summary_lines(obj: dict) -> list[str]:
         f"  pings {obj['pings']}   sensed voxels {obj['sensed_voxels']}   replans {obj['replans']}"
         + (f"   replan time p50 {fmt_value(rt['p50'], ' s', 3)} p95 {fmt_value(rt['p95'], ' s', 3)}"
            f" max {fmt_value(rt['max'], ' s', 3)}" if obj["replans"] else ""),
-        f"  map errors of the prior: {errs or 'none recorded'}",
+        f"  map errors of the prior: {errs or 'none recorded'}"
+        + (f"   refuted by the sonar: {len(obj['refuted_obstacles'])} of the chart's obstacles (index "
+           + ", ".join(str(r["index"]) for r in obj["refuted_obstacles"]) + ")" if obj.get("refuted_obstacles") else ""),
     ]
 
 
