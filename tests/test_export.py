@@ -248,3 +248,36 @@ def test_docs_name_every_format_and_the_csv_columns():
     doc = (Path(__file__).resolve().parents[1] / "docs" / "exports.md").read_text()
     assert all(f"| `{ext}`" in doc for ext in EXPORT_FORMATS)
     assert ",".join(CSV_COLUMNS) in doc  # the CSV example's header row is the current one
+
+
+def test_trajectory_csv_carries_bearing_latlon_depth_in_a_geographic_frame(planned, tmp_path):
+    """trajectory.csv with the world's frame: lat/lon/depth round-trip through an independent AEQD set-up,
+    and the bearing column is the geodesic azimuth of the ground track where the vehicle flies straight."""
+    import csv
+
+    from pyproj import Geod
+
+    from ftastar.vehicle.report import FRAME_COLUMNS, TRAJECTORY_COLUMNS, write_trajectory_csv
+    from ftastar.world.frames import frame_of
+
+    setup, _result, flight = planned
+    out = write_trajectory_csv(flight, tmp_path / "trajectory.csv", frame=frame_of(setup))
+    with open(out, newline="") as fh:
+        rows = list(csv.reader(fh))
+    assert tuple(rows[0]) == TRAJECTORY_COLUMNS + FRAME_COLUMNS
+    data = np.array(rows[1:], dtype=float)
+    col = {c: i for i, c in enumerate(rows[0])}
+    local = _to_local(data[:, col["lat_deg"]], data[:, col["lon_deg"]], data[:, col["depth_m"]])
+    assert np.abs(local - data[:, 1:4]).max() < TOL_M
+    # the bearing is the geodesic azimuth from each sample to the point 1 m ahead along its heading
+    inv = Transformer.from_crs(f"+proj=aeqd +lat_0={LAT0} +lon_0={LON0} +datum=WGS84 +units=m", "EPSG:4326",
+                               always_xy=True)
+    psi = flight.eta[:, 3]
+    lon1, lat1 = inv.transform(flight.eta[:, 0] + np.cos(psi), flight.eta[:, 1] + np.sin(psi))
+    az, _, _ = Geod(ellps="WGS84").inv(data[:, col["lon_deg"]], data[:, col["lat_deg"]], lon1, lat1)
+    diff = (data[:, col["heading_bearing_deg"]] - np.mod(az, 360.0) + 180.0) % 360.0 - 180.0
+    assert np.abs(diff).max() < 0.01
+    # without a frame the columns are the plain ones
+    plain = write_trajectory_csv(flight, tmp_path / "plain.csv")
+    with open(plain, newline="") as fh:
+        assert tuple(next(csv.reader(fh))) == TRAJECTORY_COLUMNS

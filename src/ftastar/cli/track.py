@@ -116,7 +116,10 @@ def run(args: argparse.Namespace) -> int:
     wrote: list[Path] = []
     if args.out:
         out = output_dir(args.out, "--out")
-        wrote += write_track_files(out, obj, {n: t for n, (_, t, _) in runs.items() if t is not None}, main=main_name)
+        from ..world.frames import frame_of
+
+        wrote += write_track_files(out, obj, {n: t for n, (_, t, _) in runs.items() if t is not None}, main=main_name,
+                                   frame=frame_of(setup))
         from ..viz.tracking import plot_tracking
 
         with staging_dir(out, "--out") as stage:

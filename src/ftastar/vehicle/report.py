@@ -31,6 +31,10 @@ TRAJECTORY_COLUMNS = ("t_s", "x", "y", "z", "heading_deg", "pitch_deg", "speed_m
                       "cross_track_m")
 #: Columns appended for a flight in a current (``speed_m_s`` is then the speed through the water).
 CURRENT_COLUMNS = ("ground_speed_m_s", "current_x_m_s", "current_y_m_s", "current_z_m_s")
+#: Columns appended when the world has a geographic frame (docs/frames.md): the heading as a compass
+#: bearing from true north (degrees, clockwise), WGS84 latitude/longitude (degrees), depth below the sea
+#: surface (m, positive down).
+FRAME_COLUMNS = ("heading_bearing_deg", "lat_deg", "lon_deg", "depth_m")
 
 
 def trajectory_columns(tr: TrackResult) -> tuple[str, ...]:
@@ -127,12 +131,29 @@ def trajectory_table(tr: TrackResult) -> np.ndarray:
     return np.column_stack(cols)
 
 
-def write_trajectory_csv(tr: TrackResult, path: str | os.PathLike, option: str = "--out") -> Path:
-    """Write :func:`trajectory_table` to ``path`` as CSV with a header row, atomically."""
+def frame_table(tr: TrackResult, frame: Any) -> np.ndarray:
+    """The :data:`FRAME_COLUMNS` of a recorded flight in the world's geographic ``frame`` ((T, 4))."""
+    lat, lon, depth = frame.to_latlon(np.asarray(tr.eta[:, :3], dtype=np.float64))
+    bearing = frame.compass_bearing_deg(tr.eta[:, 3], xy=tr.eta[:, :2])
+    return np.column_stack([bearing, lat, lon, depth])
+
+
+def write_trajectory_csv(tr: TrackResult, path: str | os.PathLike, option: str = "--out",
+                         frame: Any = None) -> Path:
+    """Write :func:`trajectory_table` to ``path`` as CSV with a header row, atomically.
+
+    With the world's geographic ``frame`` (:func:`ftastar.world.frames.frame_of`) the
+    :data:`FRAME_COLUMNS` are appended.
+    """
     buf = io.StringIO()
     writer = csv.writer(buf, lineterminator="\n")
-    writer.writerow(trajectory_columns(tr))
-    writer.writerows([[repr(float(x)) for x in row] for row in trajectory_table(tr)])
+    table = trajectory_table(tr)
+    columns = trajectory_columns(tr)
+    if frame is not None:
+        table = np.hstack([table, frame_table(tr, frame)])
+        columns = columns + FRAME_COLUMNS
+    writer.writerow(columns)
+    writer.writerows([[repr(float(x)) for x in row] for row in table])
     return write_text(path, buf.getvalue(), option)
 
 
@@ -176,11 +197,12 @@ def summary_line(obj: dict) -> str:
 
 
 def write_track_files(out_dir: str | os.PathLike, obj: dict, flights: dict[str, TrackResult],
-                      main: str | None = None, option: str = "--out") -> list[Path]:
+                      main: str | None = None, option: str = "--out", frame: Any = None) -> list[Path]:
     """Write ``track.json`` and one trajectory CSV per flight into ``out_dir`` (atomically).
 
     The flight of planner ``main`` (default: the first) is ``trajectory.csv``;
-    the others (compared planners) ``trajectory-<planner>.csv``.  Returns the
+    the others (compared planners) ``trajectory-<planner>.csv``; with a geographic
+    ``frame`` they carry the bearing, lat/lon and depth columns too.  Returns the
     paths written.
     """
     out = make_output_dir(out_dir, option)
@@ -189,7 +211,7 @@ def write_track_files(out_dir: str | os.PathLike, obj: dict, flights: dict[str, 
         main = next(iter(flights))
     for name, tr in flights.items():
         fname = "trajectory.csv" if name == main else f"trajectory-{_safe_name(name)}.csv"
-        files.append(write_trajectory_csv(tr, out / fname, option))
+        files.append(write_trajectory_csv(tr, out / fname, option, frame=frame))
     return files
 
 
