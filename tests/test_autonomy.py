@@ -216,3 +216,14 @@ def test_boxed_in_the_vehicle_backs_off_astern_and_goes_round():
     assert f.eta[:, 0].min() < 30.0 - 10.0  # backed off about a turning radius behind the start
     P = f.eta[:, :3]
     assert P[(P[:, 0] > 36.0) & (P[:, 0] < 40.0), 1].max() < 22.0 - f.body_radius_m  # round the open end
+
+
+def test_a_path_found_after_the_last_budget_is_taken_not_dropped():
+    """Every replan overruns a tiny budget (and its escalations); the path the replanner found late
+    is still taken (and then judged like any replan), not dropped for a hold with a path in hand."""
+    _setup, _truth, f = _fly(_scenario([WALL], name="late", planner="astar"), seed=3, budget_s=1e-6,
+                             incremental=False)
+    first = f.events[0]
+    assert first.found and first.stats.get("accepted_after_budget") and first.stats.get("late_found")
+    assert first.replan_time_s > 1e-6 and "over its" in first.message
+    assert "budget" not in f.reason  # whatever ends the flight, it is not the budget

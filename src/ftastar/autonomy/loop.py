@@ -279,6 +279,11 @@ def _replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: floa
             res = replanner.replan(position_m, heading_rad, None)
     finally:
         replanner.budget_s = budget_s
+    if res.status == "limit" and res.stats.get("late_found") and res.samples is not None and len(res.samples):
+        # the last, largest budget ran out after the path was found (checked like any replan): a path
+        # late is better than holding; the time is reported as it was
+        res.status = "found"
+        res.stats["accepted_after_budget"] = True
     if res.found or res.status == "limit":
         return res
     problem = dataclasses.replace(replanner.problem, start_m=np.asarray(position_m, dtype=np.float64),
@@ -334,8 +339,8 @@ def _back_off_and_replan(setup: Any, world: Any, gains: Any, replanner: Any, eve
 
     Tried when a replan finds no path from the vehicle's pose: a vehicle boxed in ahead by what
     it has just sensed (every flyable turn blocked at its turning radius) has room behind it. The
-    back-off's whole track, the stopping run forward included, must keep the hull (plus half a
-    voxel) off the map's surfaces; otherwise None: the vehicle holds.
+    back-off's whole track, the stopping run forward included, must keep the hull inside the world
+    and (plus half a voxel) off the map's surfaces; otherwise None: the vehicle holds.
     """
     from ..vehicle.manoeuvres import back_off
 
@@ -350,7 +355,9 @@ def _back_off_and_replan(setup: Any, world: Any, gains: Any, replanner: Any, eve
     # an emergency manoeuvre: the hull (plus half a voxel for the map's resolution) must stay off the
     # map's surfaces; the inflated map's extra safety margin is what the vehicle is already inside
     keep_off = radius + 0.5 * float(np.max(world.grid.resolution))
-    if len(S) < 2 or float(np.min(world.clearance(np.ascontiguousarray(S[:, :3])))) < keep_off:
+    g = world.grid
+    inside = bool(np.all((S[:, :3] >= g.origin + radius) & (S[:, :3] <= g.upper_m - radius)))  # the hull in the world
+    if len(S) < 2 or not inside or float(np.min(world.clearance(np.ascontiguousarray(S[:, :3])))) < keep_off:
         return None
     energy = float(np.sum(setup.vehicle.power_w(np.abs(S[:-1, 4])))) * st.dt
     res = _replan_event(replanner, events, t_s + float(t[-1]), S[-1, :4], pending, st.budget_s,

@@ -241,6 +241,8 @@ class Replanner:
                          incremental=bool(incremental and self.cost is not None))
         res.total_time_s = dt
         if dt > self.budget_s and res.status in ("found", "limit"):
+            if res.status == "found":
+                res.stats["late_found"] = True  # a path, found after the budget (the caller may still take it)
             res.status = "limit"
             res.message = (f"replan took {dt:.3f} s, over its {self.budget_s:g} s budget"
                            + (f"; {res.message}" if res.message else ""))
