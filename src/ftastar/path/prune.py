@@ -46,6 +46,26 @@ from ..world.validity import (
 key_cache_on_sources(__file__, ("dubins.py", "prune.py", "../world/validity.py"))
 
 
+@njit(cache=True, inline="always")
+def _running_max(seg_max, a, run):
+    """``run[j]`` = max of the original profile from anchor ``a`` to node ``j`` (``run[a] = 0``)."""
+    cur = 0.0
+    run[a] = 0.0
+    for j in range(a + 1, run.shape[0]):
+        cur = max(cur, seg_max[j - 1])
+        run[j] = cur
+
+
+@njit(cache=True)
+def _profile(field, occ, P):
+    """The original path's potential profile: ``max(0, segment_max)`` over each of its segments."""
+    n = P.shape[0]
+    seg_max = np.zeros(max(n - 1, 1))
+    for i in range(n - 1):
+        seg_max[i] = max(0.0, segment_max(field, occ, P[i], P[i + 1]))
+    return seg_max
+
+
 @njit(cache=True)
 def prune_indices(occ, field, use_field, P, tol):
     """Compiled greedy farthest-first pruning of the polyline P (metres); indices of the kept vertices.
@@ -58,10 +78,7 @@ def prune_indices(occ, field, use_field, P, tol):
     """
     n = P.shape[0]
     # potential profile of the original path: max over each original segment
-    seg_max = np.zeros(max(n - 1, 1))
-    if use_field:
-        for i in range(n - 1):
-            seg_max[i] = max(0.0, segment_max(field, occ, P[i], P[i + 1]))
+    seg_max = _profile(field, occ, P) if use_field else np.zeros(max(n - 1, 1))
     keep = np.empty(n, dtype=np.int64)
     m = 0
     a = 0
@@ -69,12 +86,7 @@ def prune_indices(occ, field, use_field, P, tol):
     m += 1
     run = np.empty(n)
     while a < n - 1:
-        # running max of the original profile from a to every later node
-        cur = 0.0
-        run[a] = 0.0
-        for j in range(a + 1, n):
-            cur = max(cur, seg_max[j - 1])
-            run[j] = cur
+        _running_max(seg_max, a, run)
         nxt = a + 1
         for j in range(n - 1, a + 1, -1):
             if not segment_free(occ, P[a], P[j]):
@@ -92,16 +104,6 @@ def prune_indices(occ, field, use_field, P, tol):
 
 
 @njit(cache=True)
-def _profile(field, occ, P):
-    """The original path's potential profile: ``max(0, segment_max)`` over each of its segments."""
-    n = P.shape[0]
-    seg_max = np.zeros(max(n - 1, 1))
-    for i in range(n - 1):
-        seg_max[i] = max(0.0, segment_max(field, occ, P[i], P[i + 1]))
-    return seg_max
-
-
-@njit(cache=True)
 def _prune_bounded(occ, field, P, tol, seg_max, keep, state, rejected):
     """:func:`prune_indices` with the field, resumable: True when done, False when a pass needs blocks.
 
@@ -115,11 +117,7 @@ def _prune_bounded(occ, field, P, tol, seg_max, keep, state, rejected):
     a = state[1]
     run = np.empty(n)
     while a < n - 1:
-        cur = 0.0
-        run[a] = 0.0
-        for j in range(a + 1, n):
-            cur = max(cur, seg_max[j - 1])
-            run[j] = cur
+        _running_max(seg_max, a, run)
         nxt = a + 1
         unknown = False
         for j in range(n - 1, a + 1, -1):

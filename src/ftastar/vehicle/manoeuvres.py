@@ -34,6 +34,20 @@ def _open_loop_kernel(p, x0, taus, dt, grid, t0, has_current):
     return out
 
 
+@njit(cache=True, inline="always")
+def _autopilots(p, g, state, u_d, psi_d, integ, dt, tau):
+    """Speed, sway (fully actuated only) and heading autopilots: ``tau[0]``, ``tau[1]``, ``tau[3]``.
+
+    ``integ = [surge, sway, heading]`` integrators, updated in place.
+    """
+    u = state[4]
+    v = state[5]
+    r = state[7]
+    tau[0], integ[0] = speed_control(p, g, u_d, u, v, r, integ[0], dt)
+    tau[1], integ[1] = sway_control(p, g, u, v, r, integ[1], dt)
+    tau[3], integ[2] = heading_control(p, g, state[3], psi_d, r, 0.0, integ[2], dt)
+
+
 @njit(cache=True)
 def _turn_kernel(p, g, x0, u_d, n_settle, n_turn, dt, sign):
     """Straight run at ``u_d`` for ``n_settle`` steps, then constant full yaw moment
@@ -45,21 +59,13 @@ def _turn_kernel(p, g, x0, u_d, n_settle, n_turn, dt, sign):
     work = np.zeros((5, 8))
     tau = np.zeros(4)
     tau_s = np.zeros(4)
-    i_u = 0.0
-    i_v = 0.0
-    i_psi = 0.0
+    integ = np.zeros(3)
     psi0 = x0[3]
     out[0] = state
     for i in range(n):
-        u = state[4]
-        v = state[5]
-        r = state[7]
-        tau[0], i_u = speed_control(p, g, u_d, u, v, r, i_u, dt)
-        tau[1], i_v = sway_control(p, g, u, v, r, i_v, dt)
+        _autopilots(p, g, state, u_d, psi0, integ, dt, tau)
         tau[2] = 0.0
-        if i < n_settle:
-            tau[3], i_psi = heading_control(p, g, state[3], psi0, r, 0.0, i_psi, dt)
-        else:
+        if i >= n_settle:
             tau[3] = sign * p[P_TR_MAX]
         saturate_tau(tau, p, tau_s)
         taus[i] = tau_s
@@ -82,10 +88,8 @@ def _back_off_kernel(p, g, x0, u_back, distance, n_max, dt, grid, t0, has_curren
     work = np.zeros((5, 8))
     tau = np.zeros(4)
     tau_s = np.zeros(4)
-    i_u = 0.0
-    i_v = 0.0
+    integ = np.zeros(3)
     i_w = 0.0
-    i_psi = 0.0
     psi0 = x0[3]
     out[0] = state
     u_d = u_back
@@ -95,13 +99,8 @@ def _back_off_kernel(p, g, x0, u_back, distance, n_max, dt, grid, t0, has_curren
             u_d = 0.0
         if u_d == 0.0 and state[4] >= -1e-3:
             break
-        u = state[4]
-        v = state[5]
-        r = state[7]
-        tau[0], i_u = speed_control(p, g, u_d, u, v, r, i_u, dt)
-        tau[1], i_v = sway_control(p, g, u, v, r, i_v, dt)
+        _autopilots(p, g, state, u_d, psi0, integ, dt, tau)
         tau[2], i_w = heave_control(p, g, 0.0, state[6], i_w, dt)
-        tau[3], i_psi = heading_control(p, g, state[3], psi0, r, 0.0, i_psi, dt)
         saturate_tau(tau, p, tau_s)
         if has_current:
             rk4_step_current(state, tau_s, p, dt, work, grid, t0 + i * dt)
