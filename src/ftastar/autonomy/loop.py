@@ -37,6 +37,10 @@ REASON_HOLD = "no path in the updated map: holding"
 REASON_COLLISION = "collision"
 
 
+#: What a sensed voxel contributes to the map (``ReplanSettings.sensed_surface``).
+SENSED_SURFACES = ("echoes", "voxels")
+
+
 @dataclass(frozen=True)
 class ReplanSettings:
     """How the loop flies.
@@ -69,6 +73,10 @@ class ReplanSettings:
     refute_phantoms : bool
         Remove a prior obstacle from the map when the sonar sees through it
         (:class:`~ftastar.autonomy.refute.PhantomRefuter`).
+    sensed_surface : str
+        What a sensed voxel puts in the map: ``"echoes"`` (a ball of twice the sonar's range
+        noise at the mean echo point that landed in it, :class:`~ftastar.sensing.SensedEchoes`;
+        D23 (7)) or ``"voxels"`` (the whole voxel cube, :class:`~ftastar.sensing.SensedVoxels`).
     """
 
     replan: bool = True
@@ -83,6 +91,11 @@ class ReplanSettings:
     time_limit_s: float | None = None
     dt: float = 0.05
     refute_phantoms: bool = True
+    sensed_surface: str = "echoes"
+
+    def __post_init__(self) -> None:
+        if self.sensed_surface not in SENSED_SURFACES:
+            raise ValueError(f"sensed_surface: must be one of {', '.join(SENSED_SURFACES)} (got {self.sensed_surface!r})")
 
 
 @dataclass
@@ -235,7 +248,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     ReplanFlight
     """
     from ..pipeline import run as run_planner
-    from ..sensing import LogOddsMap, SensedVoxels, Sonar, sensor_spec
+    from ..sensing import LogOddsMap, SensedEchoes, SensedVoxels, Sonar, sensor_spec
     from ..vehicle.guidance import ControllerGains
     from ..vehicle.loop import prepare_path
     from ..vehicle.report import controller_settings_of
@@ -366,7 +379,9 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                         refuted.append({"index": int(k), "t_s": json_float(t_abs + float(T[i])),
                                         "aabb_m": [[json_float(x) for x in a], [json_float(x) for x in b]]})
                     known = build_block_occupancy(grid, refuter.remaining(), 0.0, known_world.terrain, 0.0)
-                world.obstacles[cloud_at] = SensedVoxels.from_voxels(grid, lmap.occupied_voxels(), exclude=known)
+                world.obstacles[cloud_at] = (
+                    SensedEchoes.from_map(lmap, 2.0 * float(spec.range_noise_m), exclude=known)
+                    if st.sensed_surface == "echoes" else SensedVoxels.from_voxels(grid, lmap.occupied_voxels(), exclude=known))
                 pending = _merge(pending, apply_map_change(world, lo_m, hi_m))
                 update_s += time.perf_counter() - t_up
                 if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))) and \

@@ -10,13 +10,13 @@ docs/sensors.md describes the model, its defaults and conventions.
 from __future__ import annotations
 
 from .altimeter import Altimeter
-from .cloud import SensedVoxels
+from .cloud import SensedEchoes, SensedVoxels
 from .logodds import LogOddsMap, MapDelta
 from .raycast import cast_rays, ray_voxels
 from .sonar import Ping, Sonar, attitude_matrix, body_directions
 from .spec import SONAR_PRESETS, AltimeterSpec, SonarSpec, altimeter_spec, sensor_spec
 
 __all__ = [
-    "SONAR_PRESETS", "Altimeter", "AltimeterSpec", "LogOddsMap", "MapDelta", "Ping", "SensedVoxels", "Sonar",
+    "SONAR_PRESETS", "Altimeter", "AltimeterSpec", "LogOddsMap", "MapDelta", "Ping", "SensedEchoes", "SensedVoxels", "Sonar",
     "SonarSpec", "altimeter_spec", "attitude_matrix", "body_directions", "cast_rays", "ray_voxels", "sensor_spec",
 ]

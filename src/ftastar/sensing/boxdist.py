@@ -47,24 +47,25 @@ def _spread(v: np.ndarray) -> np.ndarray:
     return x
 
 
-def box_set(origin, resolution, voxels: np.ndarray) -> BoxSet:
-    """The :class:`BoxSet` of voxel cubes (int (K, 3) indices of a grid with this origin and resolution, metres)."""
-    origin = np.asarray(origin, dtype=np.float64)
-    res = np.asarray(resolution, dtype=np.float64)
-    v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
-    half = 0.5 * res
-    if len(v) == 0:
-        return BoxSet(np.zeros((0, 3)), half, np.full((2, 3), np.inf), np.full((2, 3), -np.inf), 1)
+def _morton_order(v: np.ndarray) -> np.ndarray:
+    """The permutation that sorts voxel rows (int (K, 3)) along the Morton curve (stable)."""
     u = v - v.min(axis=0)  # the neighbours of a set may have index -1
     key = (_spread(u[:, 0]) << np.uint64(2)) | (_spread(u[:, 1]) << np.uint64(1)) | _spread(u[:, 2])
-    v = v[np.argsort(key, kind="stable")]
-    centres = np.ascontiguousarray(origin + (v + 0.5) * res)
+    return np.argsort(key, kind="stable")
+
+
+def _tree(centres: np.ndarray, half: np.ndarray) -> BoxSet:
+    """The :class:`BoxSet` of boxes ``centres +- half`` already in Morton order."""
+    K = len(centres)
+    if K == 0:
+        return BoxSet(np.zeros((0, 3)), half, np.full((2, 3), np.inf), np.full((2, 3), -np.inf), 1)
+    centres = np.ascontiguousarray(centres, dtype=np.float64)
     n_leaves = 1
-    while n_leaves * LEAF < len(v):
+    while n_leaves * LEAF < K:
         n_leaves *= 2
     lo = np.full((2 * n_leaves, 3), np.inf)
     hi = np.full((2 * n_leaves, 3), -np.inf)
-    first = np.arange(0, len(v), LEAF)
+    first = np.arange(0, K, LEAF)
     lo[n_leaves:n_leaves + len(first)] = np.minimum.reduceat(centres - half, first, axis=0)
     hi[n_leaves:n_leaves + len(first)] = np.maximum.reduceat(centres + half, first, axis=0)
     n = n_leaves // 2
@@ -73,6 +74,31 @@ def box_set(origin, resolution, voxels: np.ndarray) -> BoxSet:
         hi[n:2 * n] = np.maximum(hi[2 * n:4 * n:2], hi[2 * n + 1:4 * n:2])
         n //= 2
     return BoxSet(centres, half, lo, hi, n_leaves)
+
+
+def box_set(origin, resolution, voxels: np.ndarray) -> BoxSet:
+    """The :class:`BoxSet` of voxel cubes (int (K, 3) indices of a grid with this origin and resolution, metres)."""
+    origin = np.asarray(origin, dtype=np.float64)
+    res = np.asarray(resolution, dtype=np.float64)
+    v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
+    if len(v) == 0:
+        return _tree(np.zeros((0, 3)), 0.5 * res)
+    v = v[_morton_order(v)]
+    return _tree(origin + (v + 0.5) * res, 0.5 * res)
+
+
+def point_set(points_m, voxels: np.ndarray) -> BoxSet:
+    """The :class:`BoxSet` of points (metres, (K, 3); boxes of zero size), ordered by their voxels (int (K, 3)).
+
+    ``box_distances`` over it is the exact distance to the nearest point.
+    """
+    P = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+    v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
+    if len(P) != len(v):
+        raise ValueError("point_set: one voxel row per point")
+    if len(P) == 0:
+        return _tree(P, np.zeros(3))
+    return _tree(P[_morton_order(v)], np.zeros(3))
 
 
 @njit(cache=True, inline="always")

@@ -24,7 +24,7 @@ from ..formatting import fmt_point
 from ..world.grid import VoxelGrid
 from ..world.obstacles import Mesh
 from ..world.validity import Occupancy, points_free
-from .boxdist import BoxSet, box_distances, box_set
+from .boxdist import BoxSet, box_distances, box_set, point_set
 from .logodds import sorted_unique
 
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
@@ -225,6 +225,140 @@ class SensedVoxels:
 
     def __len__(self) -> int:
         return len(self.voxels)
+
+
+class SensedEchoes(SensedVoxels):
+    """Sensed voxels whose surface is their mean echo point: the union of balls of radius ``pad_m`` there.
+
+    The voxel set is a :class:`SensedVoxels` (its voxels, ``contains_voxels``, ``mesh`` and
+    ``to_spec`` are the cubes'); the geometry the planner sees (``signed_distance``,
+    ``within_window``, ``aabb``) is the balls. A voxel's cube reaches up to a voxel diagonal
+    in front of the surface its echoes came from; their mean lies on it to within the range
+    noise (D23 (7)).
+
+    Parameters
+    ----------
+    grid : VoxelGrid
+    voxels : array_like, int (K, 3)
+        Voxel indices inside the grid.
+    points_m : array_like, float (K, 3)
+        One point per voxel row, metres (e.g. ``LogOddsMap.echo_means_m(voxels)``); for
+        duplicate voxel rows the last point is kept.
+    pad_m : float
+        Radius of the ball round each point, metres (>= 0; the loop uses twice the sonar's
+        range noise).
+
+    Notes
+    -----
+    ``signed_distance`` is the exact distance to the nearest point minus ``pad_m`` (so it is
+    exact outside the balls; inside it is negative, but not the depth into their union).
+    """
+
+    kind = "sensed_echoes"
+
+    def __init__(self, grid: VoxelGrid, voxels, points_m, pad_m: float = 0.0):
+        super().__init__(grid, voxels)
+        v = np.asarray(voxels, dtype=np.int64).reshape(-1, 3)
+        P = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
+        if len(P) != len(v) or not np.all(np.isfinite(P)):
+            raise ValueError("points_m: one finite point per voxel row")
+        if not (pad_m >= 0.0 and np.isfinite(pad_m)):
+            raise ValueError(f"pad_m: must be a finite distance >= 0 m (got {pad_m})")
+        self.pad_m = float(pad_m)
+        self.points_m = np.zeros((len(self.keys), 3))
+        if len(v):
+            self.points_m[np.searchsorted(self.keys, self._key(v))] = P
+        self._points = point_set(self.points_m, self.voxels)
+
+    @classmethod
+    def from_map(cls, lmap, pad_m: float = 0.0, exclude: Occupancy | None = None) -> SensedEchoes:
+        """The obstacle of a log-odds map's occupied voxels at their mean echo points.
+
+        Parameters
+        ----------
+        lmap : LogOddsMap
+        pad_m : float
+            Ball radius, metres.
+        exclude : Occupancy, optional
+            Voxels blocked here (the prior world's raw occupancy) are left out.
+        """
+        grid = lmap.grid
+        v = lmap.occupied_voxels()
+        if exclude is not None and len(v):
+            v = v[points_free(exclude, np.ascontiguousarray(grid.origin + (v + 0.5) * grid.resolution))]
+        return cls(grid, v, lmap.echo_means_m(v), pad_m)
+
+    def within_window(self, w_lo, w_hi, dist_m: float) -> np.ndarray:
+        """Voxels of the window ``w_lo .. w_hi - 1`` whose centre is within ``dist_m`` of the balls (bool).
+
+        Bit for bit ``signed_distance(centres) <= dist_m``, found by visiting the voxels round each point.
+        """
+        w_lo = np.asarray(w_lo, dtype=np.int64)
+        w_hi = np.asarray(w_hi, dtype=np.int64)
+        shape = tuple(int(v) for v in (w_hi - w_lo))
+        out = np.zeros(shape, dtype=bool)
+        if min(shape) <= 0 or len(self.points_m) == 0:
+            return out
+        g = self.grid
+        _balls_into(out, w_lo, np.ascontiguousarray(g.origin, dtype=np.float64),
+                    np.ascontiguousarray(g.resolution, dtype=np.float64), self.points_m, float(dist_m), self.pad_m)
+        return out
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """The balls' bounding box, metres."""
+        if len(self.points_m) == 0:
+            return self.grid.origin.copy(), self.grid.origin.copy()
+        return self.points_m.min(axis=0) - self.pad_m, self.points_m.max(axis=0) + self.pad_m
+
+    def signed_distance(self, x, y, z) -> np.ndarray:
+        """Distance (metres) to the nearest echo point minus ``pad_m``; broadcasts over numpy arrays."""
+        X, Y, Z = np.broadcast_arrays(np.asarray(x, float), np.asarray(y, float), np.asarray(z, float))
+        P = np.stack([X.ravel(), Y.ravel(), Z.ravel()], axis=-1)
+        return (box_distances(self._points, P) - self.pad_m).reshape(X.shape)
+
+    def to_spec(self) -> dict[str, Any]:
+        """The voxel description plus the points (``points_m``) and ``pad_m``."""
+        spec = super().to_spec()
+        spec.update(points_m=self.points_m.tolist(), pad_m=self.pad_m)
+        return spec
+
+    def describe(self) -> str:
+        """One line: how many echo points, the ball radius and their box, metres."""
+        lo, hi = self.aabb()
+        return f"sensed echoes: {len(self.points_m)} points, pad {self.pad_m:g} m, box {fmt_point(lo)} .. {fmt_point(hi)} m"
+
+
+@njit(cache=True)
+def _balls_into(out, w_lo, origin, res, P, dist_m, pad_m):
+    """Mark window voxels (the window starts at voxel ``w_lo``) whose centre is within ``dist_m`` of a ball.
+
+    Centres are ``origin + (index + 0.5) * res`` as ``VoxelGrid.axis_centres`` computes them, and the
+    distance is summed as ``box_distances`` sums it, so the test matches ``signed_distance`` bit for bit.
+    """
+    nx, ny, nz = out.shape
+    reach = dist_m + pad_m
+    lo = np.empty(3, dtype=np.int64)
+    hi = np.empty(3, dtype=np.int64)
+    n = np.array([nx, ny, nz])
+    for i in range(P.shape[0]):
+        skip = False
+        for a in range(3):  # window indices whose centre may lie within reach of the point (one voxel of slack)
+            lo[a] = max(int(np.floor((P[i, a] - reach - origin[a]) / res[a] - 0.5)) - w_lo[a], 0)
+            hi[a] = min(int(np.ceil((P[i, a] + reach - origin[a]) / res[a] - 0.5)) - w_lo[a], n[a] - 1)
+            if lo[a] > hi[a]:
+                skip = True
+        if skip:
+            continue
+        for a0 in range(lo[0], hi[0] + 1):
+            g0 = abs(P[i, 0] - (origin[0] + (float(a0 + w_lo[0]) + 0.5) * res[0]))
+            for a1 in range(lo[1], hi[1] + 1):
+                g1 = abs(P[i, 1] - (origin[1] + (float(a1 + w_lo[1]) + 0.5) * res[1]))
+                for a2 in range(lo[2], hi[2] + 1):
+                    if out[a0, a1, a2]:
+                        continue
+                    g2 = abs(P[i, 2] - (origin[2] + (float(a2 + w_lo[2]) + 0.5) * res[2]))
+                    if np.sqrt(g0 * g0 + g1 * g1 + g2 * g2) - pad_m <= dist_m:
+                        out[a0, a1, a2] = True
 
 
 def _stamp(res: np.ndarray, dist_m: float) -> np.ndarray:

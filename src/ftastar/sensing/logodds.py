@@ -74,8 +74,8 @@ class MapDelta(NamedTuple):
 
 
 @njit(cache=True)
-def _beam_voxels(origin, res, shape, o, dirs, free_len, hit_pt, has_hit, miss_out, hit_out):
-    """Per beam: the interior voxels up to ``free_len`` (misses) and the voxel of its echo (hits)."""
+def _beam_voxels(origin, res, shape, o, dirs, free_len, hit_pt, has_hit, miss_out, hit_out, hit_beam):
+    """Per beam: the interior voxels up to ``free_len`` (misses) and the voxel of its echo (hits, and their beams)."""
     n_miss = 0
     n_hit = 0
     for b in range(dirs.shape[0]):
@@ -89,6 +89,7 @@ def _beam_voxels(origin, res, shape, o, dirs, free_len, hit_pt, has_hit, miss_ou
                     ok = False
                 hit_out[n_hit, a] = v
             if ok:
+                hit_beam[n_hit] = b
                 n_hit += 1
     return n_miss, n_hit
 
@@ -140,6 +141,10 @@ class LogOddsMap:
         self.state = np.zeros((0, _BV), dtype=np.uint8)
         self.block_ids = np.zeros(0, dtype=np.int64)  # per slot: its block id
         self.used = 0
+        # per voxel that ever held an echo (sorted keys): the sum of its echo points (metres) and their count
+        self._echo_keys = np.zeros(0, dtype=np.int64)
+        self._echo_sum = np.zeros((0, 3), dtype=np.float64)
+        self._echo_n = np.zeros(0, dtype=np.int64)
 
     # ------------------------------------------------------------------ storage
     @property
@@ -149,8 +154,27 @@ class LogOddsMap:
 
     @property
     def nbytes(self) -> int:
-        """Bytes held: the coarse index and the allocated part of the pool."""
-        return int(self.index.nbytes + self.used * (_BV * 5 + 8))
+        """Bytes held: the coarse index, the allocated part of the pool and the echo sums."""
+        return int(self.index.nbytes + self.used * (_BV * 5 + 8) + 40 * len(self._echo_keys))
+
+    def _add_echoes(self, keys: np.ndarray, points: np.ndarray) -> None:
+        """Add echo points (metres, rows) to the running sums of their voxels (``keys``)."""
+        if len(keys) == 0:
+            return
+        uk, inv = np.unique(keys, return_inverse=True)
+        s = np.zeros((len(uk), 3))
+        np.add.at(s, inv, points)
+        n = np.bincount(inv, minlength=len(uk)).astype(np.int64)
+        pos = np.searchsorted(self._echo_keys, uk)
+        old = pos < len(self._echo_keys)
+        old[old] = self._echo_keys[pos[old]] == uk[old]
+        self._echo_sum[pos[old]] += s[old]
+        self._echo_n[pos[old]] += n[old]
+        new = ~old
+        if new.any():
+            self._echo_keys = np.insert(self._echo_keys, pos[new], uk[new])
+            self._echo_sum = np.insert(self._echo_sum, pos[new], s[new], axis=0)
+            self._echo_n = np.insert(self._echo_n, pos[new], n[new])
 
     def _split(self, vox: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(block id, index inside the block) of voxel rows."""
@@ -214,6 +238,24 @@ class LogOddsMap:
         vox = (bc * e + lc).astype(np.int64)
         return self._unkey(np.sort(self._keys(vox)))
 
+    def echo_means_m(self, vox) -> np.ndarray:
+        """The mean echo point (metres, (K, 3)) of each voxel row (K, 3); ``nan`` rows where no echo landed.
+
+        A surface crossing a voxel is sampled by the echoes that land in it, so their mean lies
+        near the surface (within the range noise over the square root of their count, plus the
+        surface's curvature across the voxel), where the voxel's cube reaches up to a voxel
+        diagonal in front of it.
+        """
+        v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+        out = np.full((len(v), 3), np.nan)
+        if len(v) == 0 or len(self._echo_keys) == 0:
+            return out
+        k = self._keys(v)
+        pos = np.minimum(np.searchsorted(self._echo_keys, k), len(self._echo_keys) - 1)
+        ok = self._echo_keys[pos] == k
+        out[ok] = self._echo_sum[pos[ok]] / self._echo_n[pos[ok], None]
+        return out
+
     def occupied_points_m(self) -> np.ndarray:
         """Centres (metres, (K, 3)) of :meth:`occupied_voxels`."""
         return self.grid.origin + (self.occupied_voxels() + 0.5) * self.grid.resolution
@@ -247,9 +289,12 @@ class LogOddsMap:
         cap = int(np.ceil((free_len[:, None] * np.abs(d) / grid.resolution).sum()) + 4 * len(d) + 4)
         miss = np.empty((cap, 3), dtype=np.int64)
         hits = np.empty((len(d), 3), dtype=np.int64)
+        hit_beam = np.empty(len(d), dtype=np.int64)
         n_miss, n_hit = _beam_voxels(np.ascontiguousarray(grid.origin), np.ascontiguousarray(grid.resolution),
                                      np.asarray(self.shape, dtype=np.int64), o, d, free_len, hit_pt, has_hit,
-                                     miss, hits)
+                                     miss, hits, hit_beam)
+        b = hit_beam[:n_hit]
+        self._add_echoes(self._keys(hits[:n_hit]), o + r[b, None] * d[b])
         hit_keys = sorted_unique(self._keys(hits[:n_hit]))
         miss_keys = sorted_unique(self._keys(miss[:n_miss]))
         if len(hit_keys) and len(miss_keys):
