@@ -165,16 +165,21 @@ def test_replan_page_shows_prior_truth_sensed_and_each_replan(wall_flights, tmp_
 def test_a_wall_sensed_before_departure_is_left_in_another_direction():
     """The first ping (t = 0) shows a wall just ahead of the first plan's heading, too close to turn
     away from at the turning radius; the scenario leaves the start heading free, so the vehicle
-    leaves in another direction instead of holding at the start."""
-    near_wall = {"type": "box", "min": [15.0, 22.0, 0.0], "max": [17.0, 80.0, 30.0]}
-    _setup, _truth, f = _fly(_scenario([near_wall], name="near-wall"), seed=1)
+    leaves in another direction instead of holding at the start.  The start is 18 m from the
+    world's west edge: a departure turn (turning radius 12.1 m) needs that room, as the planner
+    does not keep the hull off the world's boundary (docs/next-steps.md)."""
+    near_wall = {"type": "box", "min": [25.0, 22.0, 0.0], "max": [27.0, 80.0, 30.0]}
+    sc = scenario_from_dict({"name": "near-wall", "world": {"size": SIZE, "resolution": 1.0, "obstacles": []},
+                             "start": [18, 40, 10], "goal": GOAL, "planner": {"name": "improved-ft-astar"},
+                             "truth": {"obstacles": [near_wall]}})
+    _setup, _truth, f = _fly(sc, seed=1)
     assert f.replans >= 1
     first = f.events[0]
     assert first.t_s == 0.0 and np.isnan(first.heading_rad) and first.found, first.message
     assert f.reached_goal and not f.collided, f.reason
     # it went round the open end of the wall (y < 22), not through it
     P = f.eta[:, :3]
-    assert P[(P[:, 0] > 14.0) & (P[:, 0] < 18.0), 1].max() < 22.0 - f.body_radius_m
+    assert P[(P[:, 0] > 24.0) & (P[:, 0] < 28.0), 1].max() < 22.0 - f.body_radius_m
 
 
 def test_a_phantom_of_the_chart_is_refuted_and_a_real_obstacle_is_not():
