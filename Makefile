@@ -10,6 +10,9 @@ $(STAMP): pyproject.toml
 	$(PY) -m venv $(VENV)
 	$(BIN)/pip install -q --upgrade pip
 	$(BIN)/pip install -q -e '.[test]'
+	@# bytecode for the editable sources now: where PYTHONDONTWRITEBYTECODE is set, every process
+	@# would otherwise compile ~90 modules from source (~0.25 s of each cold start)
+	$(BIN)/python -m compileall -q src
 	touch $(STAMP)
 
 install: $(STAMP)

@@ -8,19 +8,14 @@ build the track of a plan or a flight; missions build multi-leg tracks themselve
 
 from __future__ import annotations
 
+import importlib
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from ..errors import InputError
 from ..outputs import check_output_file, write_text
 from ..world.frames import NO_FRAME_HINT, LocalFrame
-from .csvgeo import csv_text, geojson_text
-from .gpx import gpx_text
-from .kml import kml_text
-from .moos import moos_text
-from .qgc import qgc_text
-from .ros import ros_text
 from .track import ExportTrack, track_of_flight, track_of_plan
 
 __all__ = ["EXPORT_FORMATS", "GEO_EXTENSIONS", "ExportTrack", "check_export_frame", "check_export_paths",
@@ -39,9 +34,12 @@ EXPORT_FORMATS: dict[str, str] = {
 #: the formats that need a geographic frame (a scenario 'datum:' or a geographic terrain)
 GEO_EXTENSIONS: tuple[str, ...] = (".geojson", ".kml", ".gpx", ".plan")
 
-_WRITERS: dict[str, Callable[[ExportTrack], str]] = {
-    ".csv": csv_text, ".geojson": geojson_text, ".kml": kml_text, ".gpx": gpx_text, ".plan": qgc_text,
-    ".bhv": moos_text, ".yaml": ros_text,
+#: extension -> (module of this package, function rendering an ExportTrack as text); imported when
+#: used, so a command that only checks its --export options does not load xml and the rest
+_WRITERS: dict[str, tuple[str, str]] = {
+    ".csv": ("csvgeo", "csv_text"), ".geojson": ("csvgeo", "geojson_text"), ".kml": ("kml", "kml_text"),
+    ".gpx": ("gpx", "gpx_text"), ".plan": ("qgc", "qgc_text"), ".bhv": ("moos", "moos_text"),
+    ".yaml": ("ros", "ros_text"),
 }
 OPTION = "--export"
 
@@ -103,6 +101,11 @@ def export_path_for(path: str | os.PathLike, tag: str | None) -> Path:
     return p.with_name(f"{p.stem}.{safe}{p.suffix}")
 
 
+def _render(ext: str, track: ExportTrack) -> str:
+    module, name = _WRITERS[ext]
+    return str(getattr(importlib.import_module(f"{__name__}.{module}"), name)(track))
+
+
 def write_exports(paths: Sequence[str | os.PathLike], track: ExportTrack, option: str = OPTION) -> list[str]:
     """Write ``track`` to every path, the format by extension; return the files written.
 
@@ -125,5 +128,5 @@ def write_exports(paths: Sequence[str | os.PathLike], track: ExportTrack, option
         Unknown extension, a lat/lon format without a frame, an unwritable destination.
     """
     check_export_frame(paths, track.frame, option)
-    texts = [(Path(p), _WRITERS[_ext(p, option)](track)) for p in paths]
+    texts = [(Path(p), _render(_ext(p, option), track)) for p in paths]
     return [str(write_text(p, text, option)) for p, text in texts]

@@ -16,7 +16,6 @@ that bias without ever making the objective worse:
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import minimize
 
 from ..currents.base import CurrentField
 from ..currents.travel import SpeedPlan, path_travel, segment_costs
@@ -149,6 +148,8 @@ def relax_vertices(world, points_m, current: CurrentField | None, plan: SpeedPla
         return f, grad
 
     bounds = [(lo[d], hi[d]) for _ in range(m) for d in range(3)]
+    from scipy.optimize import minimize  # here: scipy.optimize costs ~0.15 s to import, most plans never relax
+
     res = minimize(cost_and_grad, inner.ravel(), jac=True, method="L-BFGS-B", bounds=bounds,
                    options={"maxiter": max_iter})
     stats["relax_iterations"] = int(res.nit)
