@@ -216,16 +216,24 @@ class DStarLite:
         return np.argwhere(self._gmask.reshape(shape) != 0) + lo
 
     def _init(self, start_t) -> str:
-        for gt in self._goal_tiled():
-            why = self._ready(gt)
-            if why:
-                return why
-            gi = self._index(gt)
-            self._rhs[gi] = 0.0
-            self._cnt[D.C_VERSION] += 1
-            self._ver[gi] = self._cnt[D.C_VERSION]
-            h = float(np.linalg.norm((start_t - gt) * self.world.grid.resolution)) * self.hw
-            self._heap = D.heap_push(*self._heap, self._cnt, h, 0.0, self._node(gt), self._ver[gi])
+        # every goal voxel is a source (rhs = 0): seeded in one compiled loop, which stops for the
+        # slots and field blocks a goal voxel's neighbourhood needs (a region has thousands of voxels)
+        goals = np.ascontiguousarray(self._goal_tiled(), dtype=np.int64)
+        start = np.ascontiguousarray(start_t, dtype=np.int64)
+        res = np.asarray(self.world.grid.resolution, dtype=np.float64)
+        k = 0
+        while True:
+            fld = self._view()
+            st, k, *heap = D.seed_goals(self.world.occupancy, fld, self.use_field, NO_CURRENT, self._sslot,
+                                        self._alloc, self._ver, self._rhs, goals, k, start, res, self.hw,
+                                        *self._heap, self._cnt)
+            self._heap = tuple(heap)
+            if st == 0:
+                break
+            if st == K.ST_NEED_SLOTS and not self._grow():
+                return "memory"
+            if st == K.ST_NEED_FIELD:
+                self._fill(fld)
         self._started = True
         self._last = start_t.copy()
         return ""

@@ -148,6 +148,30 @@ def heap_push(hk1, hk2, hn, hv, cnt, k1, k2, node, ver):
 
 
 @njit(cache=True)
+def seed_goals(occ, fld, use_field, cur, sslot, alloc, ver, rhs, goals, k0, start_t, res, hw, hk1, hk2, hn, hv, cnt):
+    """Seed goal voxels ``goals[k0:]`` (tiled, (K, 3)): rhs = 0, a new version, queued with key (h, 0).
+
+    Returns ``(status, k, hk1, hk2, hn, hv)``: status 0 when every goal voxel is seeded, else
+    :func:`ftastar.search.kernel.neighbourhood_ready`'s status for goal ``k`` (fill the field
+    blocks or grow the slots, then call again from ``k`` with the new arrays).
+    """
+    bv = np.int64(occ.block[0] * occ.block[1] * occ.block[2])
+    for k in range(k0, goals.shape[0]):
+        x, y, z = goals[k, 0], goals[k, 1], goals[k, 2]
+        st = K.neighbourhood_ready(occ, fld, use_field, cur, False, sslot, alloc, ver, x, y, z)
+        if st != 0:
+            return st, k, hk1, hk2, hn, hv
+        b, loc = V.block_of(occ, x, y, z)
+        gi = np.int64(sslot[b]) * bv + loc
+        rhs[gi] = 0.0
+        cnt[C_VERSION] += 1
+        ver[gi] = cnt[C_VERSION]
+        h = heuristic(res, hw, start_t[0], start_t[1], start_t[2], x, y, z)
+        hk1, hk2, hn, hv = heap_push(hk1, hk2, hn, hv, cnt, h, 0.0, b * bv + loc, ver[gi])
+    return 0, goals.shape[0], hk1, hk2, hn, hv
+
+
+@njit(cache=True)
 def _pop(hk1, hk2, hn, hv, cnt):
     size = cnt[C_SIZE] - 1
     cnt[C_SIZE] = size
