@@ -149,3 +149,33 @@ def test_planners_without_goal_sets_say_where_they_planned_to(region_setup):
     note_goal_region(region_setup.problem, res, supported=False)
     assert res.stats["goal_reached_m"] == pytest.approx(region_setup.problem.goal_m.tolist())
     assert "nearest the start" in res.stats["goal_region_note"]
+
+
+@pytest.mark.parametrize("region", [
+    {"type": "sphere", "centre": [65, 45, 25], "radius": 8},
+    {"type": "box", "min": [58, 38, 20], "max": [72, 52, 30]},
+    {"type": "polygon", "xy": [[58, 38], [72, 40], [66, 54]], "z": [20, 30]},
+])
+def test_the_report_scenes_draw_the_goal_region_on_its_surface(region):
+    """The plan report's scene draws the region (the replan page uses the same trace); its mesh lies on
+    the region's surface (checked from the spec's own numbers, not the region object); a point goal
+    draws none."""
+    from ftastar.viz.report_scene import goal_region_trace, scene_figure
+
+    setup = prepare(scenario_from_dict({**REGION, "goal_region": region}))
+    fig = scene_figure(setup, {}, field=False)
+    drawn = [t for t in fig.data if (t.meta or {}).get("role") == "goal_region"]
+    assert len(drawn) == 1 and drawn[0].meta["kind"] == {"polygon": "prism"}.get(region["type"], region["type"])
+    V = np.column_stack([drawn[0].x, drawn[0].y, drawn[0].z]).astype(np.float64)
+    assert len(V) >= 6 and len(drawn[0].i) >= 8
+    if region["type"] == "sphere":
+        assert np.allclose(np.linalg.norm(V - np.array(region["centre"]), axis=1), region["radius"], atol=1e-4)
+    elif region["type"] == "box":
+        for d in range(3):
+            assert set(np.round(V[:, d], 4)) == {region["min"][d], region["max"][d]}
+    else:
+        assert {tuple(v) for v in np.round(V[:, :2], 4)} == {tuple(map(float, p)) for p in region["xy"]}
+        assert set(np.round(V[:, 2], 4)) == set(map(float, region["z"]))
+    point = prepare(scenario_from_dict(POINT))
+    assert goal_region_trace(point.problem) is None
+    assert not [t for t in scene_figure(point, {}, field=False).data if (t.meta or {}).get("role") == "goal_region"]

@@ -17,7 +17,7 @@ from ..formatting import fmt_value
 from ..outputs import write_text
 from .html_report import figure_div, page_html
 from .report_common import OBSTACLE_COLOUR, decimate, esc, pesc
-from .report_scene import mesh_trace, scene_layout, terrain_trace
+from .report_scene import goal_region_trace, mesh_trace, scene_layout, terrain_trace
 
 #: At most this many sensed voxels are drawn.
 MAX_SENSED_POINTS = 20_000
@@ -64,6 +64,9 @@ def replan_figure(setup: Any, truth: Any, flight: Any, height: int = 760) -> Any
                                    marker=dict(size=1.6, color=S[:, 2].astype(np.float32), colorscale="Plasma"),
                                    hovertemplate="sensed voxel<br>x %{x:.1f}, y %{y:.1f}, z %{z:.1f} m<extra></extra>",
                                    meta={"role": "sensed"}))
+    region = goal_region_trace(setup.problem)
+    if region is not None:
+        traces.append(region)
     for label, p, colour in (("start", setup.problem.start_m, "#2ca02c"), ("goal", setup.problem.goal_m, "#d62728")):
         traces.append(go.Scatter3d(x=[p[0]], y=[p[1]], z=[p[2]], mode="markers+text", text=[label],
                                    marker=dict(size=7, color=colour, line=dict(color="black", width=1)), name=label,

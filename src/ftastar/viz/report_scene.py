@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 
@@ -141,6 +142,9 @@ def _scene_traces(setup, runs, flown, paths, field) -> list:
         if tr is not None:
             traces.append(tr)
     start, goal = setup.problem.start_m, setup.problem.goal_m
+    region = goal_region_trace(setup.problem)
+    if region is not None:
+        traces.append(region)
     for label, p, colour, symbol in (("start", start, "#2ca02c", "circle"), ("goal", goal, "#d62728", "diamond")):
         traces.append(go.Scatter3d(
             x=[p[0]], y=[p[1]], z=[p[2]], mode="markers+text", text=[label], textposition="top center",
@@ -184,6 +188,18 @@ def _scene_traces(setup, runs, flown, paths, field) -> list:
                            "<br>heading %{customdata[1]:.1f}°<br>cross-track %{customdata[2]:.2f} m<extra></extra>"),
             meta={"role": "flown", "planner": str(name)}))
     return traces
+
+
+def goal_region_trace(problem) -> Any:
+    """A translucent mesh of the problem's goal region (meta role ``goal_region``); None for a point goal."""
+    region = getattr(problem, "goal_region", None)
+    if region is None:
+        return None
+    V, T = region.mesh()
+    tr = _mesh_trace(V, T, "goal region", "#d62728", "goal_region", True, pesc(f"goal region: {region.describe()}"),
+                     opacity=0.25)
+    tr.meta = {"role": "goal_region", "kind": region.kind}
+    return tr
 
 
 def _terrain_trace(world):

@@ -300,6 +300,21 @@ class GoalRegion:
         return (f"polygon of {len(self.polygon_xy)} vertices over x {self.lo_m[0]:g}..{self.hi_m[0]:g}, "
                 f"y {self.lo_m[1]:g}..{self.hi_m[1]:g} m, z {self.lo_m[2]:g}..{self.hi_m[2]:g} m")
 
+    def mesh(self) -> tuple[np.ndarray, np.ndarray]:
+        """Vertices (V, 3, metres) and triangles (T, 3) of the region's surface, for drawing.
+
+        The mesh of the obstacle primitive of the same shape (a sphere, a box, a polygon prism).
+        """
+        from .geo_obstacles import PolygonPrism
+        from .obstacles import Box, Sphere
+
+        if self.kind == "sphere":
+            return Sphere(tuple(self.centre_m.tolist()), self.radius_m).mesh()
+        if self.kind == "box":
+            return Box(tuple(self.lo_m.tolist()), tuple(self.hi_m.tolist())).mesh()
+        assert self.polygon_xy is not None
+        return PolygonPrism((self.polygon_xy,), float(self.lo_m[2]), float(self.hi_m[2])).mesh()
+
     def to_spec(self) -> dict:
         """The scenario spec this region came from (JSON-able)."""
         return dict(self.spec or {})
