@@ -69,12 +69,36 @@ def table(rows: list[dict]) -> str:
     return "\n".join(lines)
 
 
+CSV_COLUMNS = ("scenario", "flight", "reached_goal", "collided", "replans", "back_offs", "refuted",
+               "refuted_charted_right", "min_clearance_flown_m", "wall_s", "reason")
+
+
+def write_csv(rows: list[dict], path: str) -> None:
+    """One line per flight (the per-world table of docs/data/replanning-study-session*.csv)."""
+    import csv
+
+    def num(v, nd=3):
+        return "" if v is None else round(float(v), nd)
+
+    with open(path, "w", newline="") as f:
+        w = csv.writer(f)
+        w.writerow(CSV_COLUMNS)
+        for r in sorted(rows, key=lambda r: (int(str(r["scenario"]).rsplit("-s", 1)[-1]) if str(r["scenario"]).rsplit(
+                "-s", 1)[-1].isdigit() else 0, r["scenario"], r["planner"])):
+            m = r["m"]
+            w.writerow([r["scenario"], r["planner"], int(bool(m.get("reached_goal"))), int(bool(m.get("collided"))),
+                        int(m.get("replans") or 0), int(m.get("back_offs") or 0), int(m.get("refuted") or 0),
+                        int(m.get("refuted_correct") or 0), num(m.get("min_clearance_flown_m")), num(r["wall_s"], 1),
+                        str(m.get("reason", r["status"]))])
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--db", default="out/replanning.sqlite", help="results database of the sweep")
     ap.add_argument("--spec", default=str(ROOT / "examples" / "sweep-replanning.yaml"), help="sweep spec")
     ap.add_argument("--run", action="store_true", help="run (or resume) the sweep first")
     ap.add_argument("--workers", type=int, default=2)
+    ap.add_argument("--csv", help="also write one line per flight to this CSV file")
     a = ap.parse_args(argv)
     if a.run:
         Path(a.db).parent.mkdir(parents=True, exist_ok=True)
@@ -83,7 +107,10 @@ def main(argv: list[str] | None = None) -> int:
         rc = subprocess.call(cmd)
         if rc not in (0, 3):
             return rc
-    print(table(rows_of(a.db)))
+    rows = rows_of(a.db)
+    print(table(rows))
+    if a.csv:
+        write_csv(rows, a.csv)
     return 0
 
 
