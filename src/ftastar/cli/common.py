@@ -297,6 +297,22 @@ def add_export(parser: argparse.ArgumentParser, what: str) -> None:
                         help=f"export {what} to FILE, the format by extension: {', '.join(EXPORT_FORMATS)} "
                              "(repeatable; lat/lon formats need a scenario 'datum:' or a geographic terrain; "
                              "docs/exports.md)")
+    add_export_tolerance(parser)
+
+
+def add_export_tolerance(parser: argparse.ArgumentParser) -> None:
+    """``--export-tolerance M``: export only the samples needed to stay within M metres of the full track."""
+    parser.add_argument("--export-tolerance", type=float, default=None, metavar="M",
+                        help="with --export: write only the samples that keep the exported polyline within M metres "
+                             "of the full one (3-D Douglas-Peucker; waypoints and speed changes kept), e.g. for "
+                             "autopilots that cap mission items (default: every sample)")
+
+
+def export_tolerance(args: argparse.Namespace) -> float | None:
+    """The checked ``--export-tolerance`` (None: every sample); an InputError naming it when bad."""
+    from ..export import check_export_tolerance
+
+    return check_export_tolerance(getattr(args, "export_tolerance", None), getattr(args, "export", None))
 
 
 def check_exports(paths: list[str] | None) -> list[Path]:

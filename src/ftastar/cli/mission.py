@@ -10,11 +10,13 @@ from pathlib import Path
 from ..errors import EXIT_NO_PATH, EXIT_OK, InputError
 from ..outputs import atomic_path, write_text
 from .common import (
+    add_export_tolerance,
     add_max_memory,
     add_quiet,
     add_seed,
     chatty,
     check_dir_option,
+    export_tolerance,
     float_value,
     max_memory,
     output_dir,
@@ -36,6 +38,7 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
     s.add_argument("--export", action="append", metavar="PATH",
                    help="write the planned path (format by extension, docs/exports.md; repeatable); with --fly the "
                         "flight too, as PATH with .flight inserted")
+    add_export_tolerance(s)
     s.add_argument("--fly", action="store_true",
                    help="fly the whole mission path on the vehicle model (LOS guidance + PID) after planning")
     s.add_argument("--goal-tolerance", type=float_value(positive=True), default=2.0, metavar="M",
@@ -53,6 +56,7 @@ def run(args: argparse.Namespace) -> int:
 
     check_dir_option(args.out, "--out", ("mission.json", "mission.png"))
     exports = check_export_paths(args.export)
+    tolerance = export_tolerance(args)
     if args.fly:
         check_export_paths([export_path_for(p, "flight") for p in exports])
     t0 = time.perf_counter()
@@ -94,10 +98,10 @@ def run(args: argparse.Namespace) -> int:
             plot_mission(result, tmp, flight=flight)
         wrote.append(out / "mission.png")
     if exports and len(result.samples):
-        wrote += [Path(p) for p in write_exports(exports, result.export_track())]
+        wrote += [Path(p) for p in write_exports(exports, result.export_track(), tolerance_m=tolerance)]
         if flight is not None:
             wrote += [Path(p) for p in write_exports([export_path_for(p, "flight") for p in exports],
-                                                     result.flight_track(flight))]
+                                                     result.flight_track(flight), tolerance_m=tolerance)]
     if wrote and chatty(args):
         print("wrote " + ", ".join(str(p) for p in wrote))
     if not result.found:
@@ -142,5 +146,6 @@ def fly_mission(args: argparse.Namespace) -> int:
         raise InputError("--planner", f"a mission flies one planner; got {len(args.planner)} ({', '.join(args.planner)})")
     margs = argparse.Namespace(mission=args.scenario, planner=args.planner[0] if args.planner else None,
                                seed=args.seed, json=args.json, out=args.out, export=args.export, fly=True,
-                               goal_tolerance=args.goal_tolerance, max_memory=args.max_memory, quiet=args.quiet)
+                               goal_tolerance=args.goal_tolerance, max_memory=args.max_memory, quiet=args.quiet,
+                               export_tolerance=getattr(args, "export_tolerance", None))
     return run(margs)

@@ -22,6 +22,7 @@ from .common import (
     check_exports,
     check_exports_frame,
     check_file_option,
+    export_tolerance,
     max_memory,
     output_dir,
     parse_params,
@@ -61,6 +62,7 @@ def run(args: argparse.Namespace) -> int:
     check_dir_option(args.out, "--out", ("result.json", "scene.png"))
     check_file_option(args.html, "--html")
     exports = check_exports(args.export)
+    tolerance = export_tolerance(args)
     t0 = time.perf_counter()
     setup = prepare(args.scenario, seed=args.seed, max_memory_bytes=max_memory(args))
     check_exports_frame(exports, setup)
@@ -91,7 +93,7 @@ def run(args: argparse.Namespace) -> int:
     if exports and result.found:
         from ..export import track_of_plan, write_exports
 
-        wrote += [Path(f) for f in write_exports(exports, track_of_plan(setup, result))]
+        wrote += [Path(f) for f in write_exports(exports, track_of_plan(setup, result), tolerance_m=tolerance)]
     if wrote and chatty(args):
         print("wrote " + ", ".join(str(p) for p in wrote))
     return EXIT_OK if result.found else EXIT_NO_PATH

@@ -21,6 +21,7 @@ from .common import (
     check_exports,
     check_exports_frame,
     check_file_option,
+    export_tolerance,
     float_value,
     max_memory,
     output_dir,
@@ -84,6 +85,7 @@ def run(args: argparse.Namespace) -> int:
                                          "cross_track.png"))
     check_file_option(args.html, "--html")
     exports = check_exports(args.export)
+    tolerance = export_tolerance(args)
     names = args.planner or [None]
     for n in names if exports else []:  # the files track_export_paths will write, checked before any work
         flown, planned = track_export_paths(exports, n, len(names))
@@ -139,8 +141,8 @@ def run(args: argparse.Namespace) -> int:
             if t is None:
                 continue
             flown, planned = track_export_paths(exports, n, len(planners))
-            wrote += [Path(f) for f in write_exports(flown, track_of_flight(setup, r, t))]
-            wrote += [Path(f) for f in write_exports(planned, track_of_plan(setup, r))]
+            wrote += [Path(f) for f in write_exports(flown, track_of_flight(setup, r, t), tolerance_m=tolerance)]
+            wrote += [Path(f) for f in write_exports(planned, track_of_plan(setup, r), tolerance_m=tolerance)]
     if wrote and chatty(args):
         print("wrote " + ", ".join(str(p) for p in wrote))
     return track_exit_code(result.found, obj)

@@ -19,6 +19,7 @@ from ..world.frames import NO_FRAME_HINT, LocalFrame
 from .track import ExportTrack, track_of_flight, track_of_plan
 
 __all__ = ["EXPORT_FORMATS", "GEO_EXTENSIONS", "ExportTrack", "check_export_frame", "check_export_paths",
+           "check_export_tolerance",
            "export_path_for", "track_of_flight", "track_of_plan", "write_exports"]
 
 #: extension -> what the file is (docs/exports.md)
@@ -106,7 +107,21 @@ def _render(ext: str, track: ExportTrack) -> str:
     return str(getattr(importlib.import_module(f"{__name__}.{module}"), name)(track))
 
 
-def write_exports(paths: Sequence[str | os.PathLike], track: ExportTrack, option: str = OPTION) -> list[str]:
+def check_export_tolerance(tolerance_m: float | None, paths: Sequence[str | os.PathLike] | None,
+                           option: str = "--export-tolerance") -> float | None:
+    """Check a simplification tolerance (metres): None, or finite and > 0, and only with exports."""
+    if tolerance_m is None:
+        return None
+    t = float(tolerance_m)
+    if not (t > 0.0 and t < float("inf")):
+        raise InputError(option, f"must be a finite number of metres > 0 (got {tolerance_m!r})")
+    if not paths:
+        raise InputError(option, "simplifies what --export writes; give --export FILE too")
+    return t
+
+
+def write_exports(paths: Sequence[str | os.PathLike], track: ExportTrack, option: str = OPTION,
+                  tolerance_m: float | None = None) -> list[str]:
     """Write ``track`` to every path, the format by extension; return the files written.
 
     Each file is rendered completely, then written through :func:`ftastar.outputs.atomic_path`
@@ -121,6 +136,9 @@ def write_exports(paths: Sequence[str | os.PathLike], track: ExportTrack, option
         What to write.
     option : str
         The option named in error messages.
+    tolerance_m : float, optional
+        Write the track simplified to this tolerance, metres (:meth:`ExportTrack.simplified`);
+        None: every sample.
 
     Raises
     ------
@@ -128,5 +146,7 @@ def write_exports(paths: Sequence[str | os.PathLike], track: ExportTrack, option
         Unknown extension, a lat/lon format without a frame, an unwritable destination.
     """
     check_export_frame(paths, track.frame, option)
+    if tolerance_m is not None:
+        track = track.simplified(tolerance_m)
     texts = [(Path(p), _render(_ext(p, option), track)) for p in paths]
     return [str(write_text(p, text, option)) for p, text in texts]

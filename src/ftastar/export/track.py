@@ -106,6 +106,29 @@ class ExportTrack:
             return np.mod(90.0 - np.degrees(self.heading_rad), 360.0)
         return self.frame.compass_bearing_deg(self.heading_rad, self.xyz[:, :2] if len(self) else None)
 
+    def simplified(self, tolerance_m: float) -> ExportTrack:
+        """This track with only the samples that keep it within ``tolerance_m`` (metres) of itself.
+
+        A 3-D Douglas-Peucker simplification (:func:`ftastar.path.polyline.simplify_indices`):
+        every dropped sample lies within ``tolerance_m`` of the kept polyline, which an autopilot
+        flies straight from item to item. The waypoints, each leg's first and last samples and
+        the samples on either side of a speed change are kept; time, speed, heading and pitch are
+        those of the kept samples.
+        """
+        from ..path.polyline import simplify_indices
+
+        n = len(self)
+        keep = self.waypoint.copy()
+        if n:
+            edge = np.flatnonzero(np.diff(self.leg) != 0)
+            keep[edge] = keep[np.minimum(edge + 1, n - 1)] = True
+            change = np.flatnonzero(np.diff(self.speed_m_s) != 0)
+            keep[change] = keep[np.minimum(change + 1, n - 1)] = True
+        idx = simplify_indices(self.xyz, float(tolerance_m), keep)
+        return ExportTrack(self.xyz[idx], self.t_s[idx], self.speed_m_s[idx], self.heading_rad[idx],
+                           self.pitch_rad[idx], self.leg[idx], self.waypoint[idx], list(self.leg_names),
+                           self.name, self.frame, self.kind)
+
     def legs(self) -> list[tuple[int, str, np.ndarray]]:
         """``(leg index, leg name, sample indices)`` of every non-empty leg, in order."""
         out = []
