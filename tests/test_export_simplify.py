@@ -18,7 +18,7 @@ import yaml
 
 from contract import assert_contract, run_cli
 from ftastar.export import ExportTrack
-from ftastar.path.polyline import simplify_indices
+from ftastar.export.simplify import simplify_indices
 
 
 def _dense_distance(points: np.ndarray, a: np.ndarray, b: np.ndarray, n: int = 4001) -> np.ndarray:

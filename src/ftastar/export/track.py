@@ -109,13 +109,13 @@ class ExportTrack:
     def simplified(self, tolerance_m: float) -> ExportTrack:
         """This track with only the samples that keep it within ``tolerance_m`` (metres) of itself.
 
-        A 3-D Douglas-Peucker simplification (:func:`ftastar.path.polyline.simplify_indices`):
+        A 3-D Douglas-Peucker simplification (:func:`ftastar.export.simplify.simplify_indices`):
         every dropped sample lies within ``tolerance_m`` of the kept polyline, which an autopilot
         flies straight from item to item. The waypoints, each leg's first and last samples and
         the samples on either side of a speed change are kept; time, speed, heading and pitch are
         those of the kept samples.
         """
-        from ..path.polyline import simplify_indices
+        from .simplify import simplify_indices
 
         n = len(self)
         keep = self.waypoint.copy()

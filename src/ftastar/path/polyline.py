@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import itertools
-
 import numpy as np
 
 
@@ -140,53 +138,3 @@ def curvature(points_m) -> np.ndarray:
         return ang
     return ang / (0.5 * (n[:-1] + n[1:]))
 
-
-def simplify_indices(points_m, tolerance_m: float, keep=None) -> np.ndarray:
-    """Indices of the samples a 3-D Douglas-Peucker simplification keeps.
-
-    Every dropped sample lies within ``tolerance_m`` (metres, Euclidean, to the segment) of the
-    kept polyline's segment that spans it; the first and last samples and those flagged in
-    ``keep`` (bool, same length) are always kept, and the simplification never crosses them.
-
-    Parameters
-    ----------
-    points_m : array_like (N, 3)
-    tolerance_m : float
-        > 0.
-    keep : array_like of bool (N,), optional
-
-    Returns
-    -------
-    ndarray of int64
-        Increasing indices into ``points_m``.
-    """
-    P = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
-    n = len(P)
-    if n <= 2:
-        return np.arange(n, dtype=np.int64)
-    kept = np.zeros(n, dtype=bool) if keep is None else np.asarray(keep, dtype=bool).reshape(n).copy()
-    kept[0] = kept[-1] = True
-    anchors = np.flatnonzero(kept)
-    stack = [(int(a), int(b)) for a, b in itertools.pairwise(anchors.tolist()) if b - a > 1]
-    while stack:
-        a, b = stack.pop()
-        d = segment_distances(P[a + 1:b], P[a], P[b])
-        k = int(np.argmax(d))
-        if d[k] > tolerance_m:
-            m = a + 1 + k
-            kept[m] = True
-            if m - a > 1:
-                stack.append((a, m))
-            if b - m > 1:
-                stack.append((m, b))
-    return np.flatnonzero(kept).astype(np.int64)
-
-
-def segment_distances(points_m, a_m, b_m) -> np.ndarray:
-    """Euclidean distance (metres) of each point (K, 3) to the segment ``a_m``-``b_m``."""
-    X = np.asarray(points_m, dtype=np.float64).reshape(-1, 3)
-    a = np.asarray(a_m, dtype=np.float64).reshape(3)
-    ab = np.asarray(b_m, dtype=np.float64).reshape(3) - a
-    L2 = float(ab @ ab)
-    t = np.zeros(len(X)) if L2 == 0.0 else np.clip((X - a) @ ab / L2, 0.0, 1.0)
-    return np.linalg.norm(X - (a + t[:, None] * ab), axis=1)
