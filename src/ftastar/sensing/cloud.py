@@ -30,6 +30,13 @@ from .logodds import sorted_unique
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
 
 
+def _window(w_lo, w_hi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(lo, hi) as int64 voxel indices and the all-False bool array of the window ``lo .. hi - 1``."""
+    lo = np.asarray(w_lo, dtype=np.int64)
+    hi = np.asarray(w_hi, dtype=np.int64)
+    return lo, hi, np.zeros(tuple(max(int(v), 0) for v in (hi - lo)), dtype=bool)
+
+
 class SensedVoxels:
     """The union of sensed voxels as axis-aligned cubes of the grid's voxel size (an ``Obstacle``).
 
@@ -120,11 +127,8 @@ class SensedVoxels:
         each sensed voxel's offset ball into the window instead of measuring every voxel: what a map
         update asks for after each ping.
         """
-        w_lo = np.asarray(w_lo, dtype=np.int64)
-        w_hi = np.asarray(w_hi, dtype=np.int64)
-        shape = tuple(int(v) for v in (w_hi - w_lo))
-        out = np.zeros(shape, dtype=bool)
-        if min(shape) <= 0 or len(self.voxels) == 0:
+        w_lo, w_hi, out = _window(w_lo, w_hi)
+        if out.size == 0 or len(self.voxels) == 0:
             return out
         stamp = _stamp(np.asarray(self.grid.resolution, dtype=np.float64), float(dist_m))
         reach = np.abs(stamp).max(axis=0)
@@ -293,11 +297,8 @@ class SensedEchoes(SensedVoxels):
 
         Bit for bit ``signed_distance(centres) <= dist_m``, found by visiting the voxels round each point.
         """
-        w_lo = np.asarray(w_lo, dtype=np.int64)
-        w_hi = np.asarray(w_hi, dtype=np.int64)
-        shape = tuple(int(v) for v in (w_hi - w_lo))
-        out = np.zeros(shape, dtype=bool)
-        if min(shape) <= 0 or len(self.points_m) == 0:
+        w_lo, w_hi, out = _window(w_lo, w_hi)
+        if out.size == 0 or len(self.points_m) == 0:
             return out
         g = self.grid
         _balls_into(out, w_lo, np.ascontiguousarray(g.origin, dtype=np.float64),
