@@ -137,4 +137,3 @@ def curvature(points_m) -> np.ndarray:
     if len(ang) == 0:
         return ang
     return ang / (0.5 * (n[:-1] + n[1:]))
-
