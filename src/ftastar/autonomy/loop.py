@@ -76,7 +76,7 @@ class ReplanSettings:
     sensed_surface : str
         What a sensed voxel puts in the map: ``"echoes"`` (a ball of twice the sonar's range
         noise at the mean echo point that landed in it, :class:`~ftastar.sensing.SensedEchoes`;
-        D23 (7)) or ``"voxels"`` (the whole voxel cube, :class:`~ftastar.sensing.SensedVoxels`).
+        D23 (9)) or ``"voxels"`` (the whole voxel cube, :class:`~ftastar.sensing.SensedVoxels`).
     """
 
     replan: bool = True

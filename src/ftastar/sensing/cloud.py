@@ -30,6 +30,14 @@ from .logodds import sorted_unique
 _FACES = np.array([[1, 0, 0], [-1, 0, 0], [0, 1, 0], [0, -1, 0], [0, 0, 1], [0, 0, -1]], dtype=np.int64)
 
 
+def _not_excluded(grid: VoxelGrid, vox, exclude: Occupancy | None) -> np.ndarray:
+    """Voxel rows (int (K, 3)) whose centre is free in ``exclude`` (all of them for None)."""
+    v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
+    if exclude is not None and len(v):
+        v = v[points_free(exclude, np.ascontiguousarray(grid.origin + (v + 0.5) * grid.resolution))]
+    return v
+
+
 def _window(w_lo, w_hi) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(lo, hi) as int64 voxel indices and the all-False bool array of the window ``lo .. hi - 1``."""
     lo = np.asarray(w_lo, dtype=np.int64)
@@ -80,10 +88,7 @@ class SensedVoxels:
             Voxels blocked here (on the same grid; e.g. the prior world's ``occupancy``,
             which the planners avoid already) are left out.
         """
-        v = np.asarray(vox, dtype=np.int64).reshape(-1, 3)
-        if exclude is not None and len(v):
-            v = v[points_free(exclude, np.ascontiguousarray(grid.origin + (v + 0.5) * grid.resolution))]
-        return cls(grid, v)
+        return cls(grid, _not_excluded(grid, vox, exclude))
 
     # ------------------------------------------------------------------ helpers
     def _key(self, v: np.ndarray) -> np.ndarray:
@@ -238,7 +243,7 @@ class SensedEchoes(SensedVoxels):
     ``to_spec`` are the cubes'); the geometry the planner sees (``signed_distance``,
     ``within_window``, ``aabb``) is the balls. A voxel's cube reaches up to a voxel diagonal
     in front of the surface its echoes came from; their mean lies on it to within the range
-    noise (D23 (7)).
+    noise (D23 (9)).
 
     Parameters
     ----------
@@ -286,11 +291,8 @@ class SensedEchoes(SensedVoxels):
         exclude : Occupancy, optional
             Voxels blocked here (the prior world's raw occupancy) are left out.
         """
-        grid = lmap.grid
-        v = lmap.occupied_voxels()
-        if exclude is not None and len(v):
-            v = v[points_free(exclude, np.ascontiguousarray(grid.origin + (v + 0.5) * grid.resolution))]
-        return cls(grid, v, lmap.echo_means_m(v), pad_m)
+        v = _not_excluded(lmap.grid, lmap.occupied_voxels(), exclude)
+        return cls(lmap.grid, v, lmap.echo_means_m(v), pad_m)
 
     def within_window(self, w_lo, w_hi, dist_m: float) -> np.ndarray:
         """Voxels of the window ``w_lo .. w_hi - 1`` whose centre is within ``dist_m`` of the balls (bool).
