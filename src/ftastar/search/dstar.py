@@ -180,33 +180,6 @@ class DStarLite:
             blocks = V.needed_blocks(fld)
             raise RuntimeError(f"D* Lite read unfilled field blocks {blocks[:4].tolist()}")
 
-    def _ready(self, t) -> str:
-        """Slots (and field blocks) for the 27-neighbourhood of tiled ``t``; '' or a limit reason."""
-        while True:
-            fld = self._view()
-            st = K.neighbourhood_ready(self.world.occupancy, fld, self.use_field, NO_CURRENT, False, self._sslot,
-                                       self._alloc, self._ver, int(t[0]), int(t[1]), int(t[2]))
-            if st == 0:
-                return ""
-            if st == K.ST_NEED_SLOTS and not self._grow():
-                return "memory"
-            if st == K.ST_NEED_FIELD:
-                self._fill(fld)
-
-    def _index(self, t) -> int:
-        occ = self.world.occupancy
-        e = np.asarray(occ.block, dtype=np.int64)
-        b = int(np.ravel_multi_index(tuple(t // e), occ.nblocks))
-        loc = int(np.ravel_multi_index(tuple(t % e), tuple(int(v) for v in e)))
-        s = int(self._sslot[b])
-        return -1 if s < 0 else s * self.bv + loc
-
-    def _node(self, t) -> int:
-        occ = self.world.occupancy
-        e = np.asarray(occ.block, dtype=np.int64)
-        b = int(np.ravel_multi_index(tuple(t // e), occ.nblocks))
-        return b * self.bv + int(np.ravel_multi_index(tuple(t % e), tuple(int(v) for v in e)))
-
     def _goal_tiled(self) -> np.ndarray:
         """Tiled coordinates (K, 3) of the goal voxels."""
         if self.goal_set is None:
