@@ -37,7 +37,7 @@ def face_slabs(size) -> list[dict]:
             {"type": "box", "min": [-w, -w, sz], "max": [sx + w, sy + w, sz + w]}]
 
 
-def fly(seed: int, out: Path) -> dict:
+def fly(seed: int, out: Path, mode: str = "slabs") -> dict:
     cli = [sys.executable, "-m", "ftastar.cli.main"]
     world = out / f"world-{seed}.yaml"
     subprocess.run([*cli, "generate", *GENERATE, "--seed", str(seed), "--out", str(world)], check=True,
@@ -45,9 +45,12 @@ def fly(seed: int, out: Path) -> dict:
     d = yaml.safe_load(world.read_text())
     if any(float(o) != 0.0 for o in d["world"].get("origin", [0, 0, 0])):
         raise SystemExit("the slabs assume a world origin at 0")
-    slabs = face_slabs(d["world"]["size"])
-    d["world"]["obstacles"] += slabs
-    d["truth"]["obstacles"] += slabs
+    if mode == "slabs":
+        slabs = face_slabs(d["world"]["size"])
+        d["world"]["obstacles"] += slabs
+        d["truth"]["obstacles"] += slabs
+    elif mode == "field":
+        d["world"]["boundary_field"] = True
     walled = out / f"walled-{seed}.yaml"
     walled.write_text(yaml.safe_dump(d))
     r = subprocess.run([*cli, "track", str(walled), "--replan", "--planner", "improved-ft-astar", "--json"],
@@ -63,6 +66,9 @@ def fly(seed: int, out: Path) -> dict:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("seeds", type=int, nargs="+")
+    ap.add_argument("--mode", choices=("slabs", "field", "none"), default="slabs",
+                    help="slabs: the faces as 10 m boxes in chart and truth; field: world.boundary_field (D26); "
+                         "none: the study's world as it is")
     ap.add_argument("--out", type=Path, default=None, help="keep the generated worlds here (default: a temp dir)")
     a = ap.parse_args(argv)
     with tempfile.TemporaryDirectory() as tmp:
@@ -70,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
         out.mkdir(parents=True, exist_ok=True)
         print("| seed | reached goal | collided | replans | min clearance flown (m) | reason |\n|---|---|---|---|---|---|")
         for s in a.seeds:
-            r = fly(s, out)
+            r = fly(s, out, a.mode)
             if "error" in r:
                 print(f"| {s} | error: {r['error']} | | | | |", flush=True)
                 continue

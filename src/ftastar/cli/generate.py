@@ -38,6 +38,8 @@ def add_parser(sub: argparse._SubParsersAction) -> argparse.ArgumentParser:
                    help="the world's current: none (default), uniform, shear, double-gyre or jet (scaled to the world)")
     s.add_argument("--current-ratio", type=nonneg, metavar="R",
                    help="the current's peak speed / the vehicle's cruise speed (>= 0; needs --current)")
+    s.add_argument("--boundary-field", action="store_true", default=None,
+                   help="write world.boundary_field: true (the faces repel in the safety field; docs/replanning.md)")
     s.add_argument("--name", help="scenario name (default gen-<params hash>-s<seed>)")
     s.add_argument("--params", metavar="FILE", help="YAML file of generator parameters (flags override it)")
     s.add_argument("--out", metavar="FILE",
@@ -56,7 +58,7 @@ _OBSTACLE_OPTIONS = (("obstacles", "--obstacles"), ("size", "--size"), ("resolut
                      ("check", "--check"), ("params", "--params"), ("current", "--current"),
                      ("current_ratio", "--current-ratio"), ("map_error", "--map-error"),
                      ("map_error_seed", "--map-error-seed"), ("map_error_report", "--map-error-report"),
-                     ("map_error_from", "--map-error-from"))
+                     ("map_error_from", "--map-error-from"), ("boundary_field", "--boundary-field"))
 #: options that only mean something with --terrain (dest, option)
 _TERRAIN_OPTIONS = (("cells", "--cells"), ("cell_size", "--cell-size"), ("depth", "--depth"), ("relief", "--relief"),
                     ("hurst", "--hurst"), ("ridges", "--ridges"), ("pinnacles", "--pinnacles"),
@@ -183,7 +185,7 @@ def run(args: argparse.Namespace) -> int:
             "resolution": args.resolution, "size_range": tuple(args.size_range) if args.size_range else None,
             "shapes": parse_shapes(args.shapes), "density": args.density, "clutter": args.clutter,
             "clutter_radius_m": args.clutter_radius, "max_tries": args.max_tries, "check": args.check,
-            "name": args.name}
+            "name": args.name, "boundary_field": args.boundary_field}
     d.update({k: v for k, v in over.items() if v is not None})
     if args.current is not None:
         d["current"] = args.current

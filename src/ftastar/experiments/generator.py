@@ -108,6 +108,8 @@ class GeneratorParams(BaseModel):
     """Make the written ``world:`` a wrong prior map and add ``truth:`` (:mod:`ftastar.experiments.map_error`)."""
     map_error_seed: int | None = Field(default=None, ge=0)
     """Seed of the map error's draw (default: the world's seed)."""
+    boundary_field: bool = False
+    """Write ``world.boundary_field: true`` (the faces repel in the safety field, D26); the geometry is the same."""
     name: str | None = None
 
     @field_validator("size")
@@ -167,6 +169,8 @@ class GeneratorParams(BaseModel):
         if self.map_error is None:  # a right map: the parameters (and keys) of before map errors existed
             for k in _MAP_ERROR_KEYS:
                 d.pop(k)
+        if not self.boundary_field:  # the parameters (and keys) of before the option existed
+            d.pop("boundary_field")
         return json.loads(json.dumps(d, sort_keys=True))
 
     def key(self) -> str:
@@ -176,7 +180,7 @@ class GeneratorParams(BaseModel):
     def geometry_key(self) -> str:
         """Identity of what draws the obstacles and endpoints: :meth:`key` without the current options."""
         d = self.canonical()
-        for k in _CURRENT_KEYS + _MAP_ERROR_KEYS:
+        for k in _CURRENT_KEYS + _MAP_ERROR_KEYS + ("boundary_field",):
             d.pop(k, None)
         return _hash_key(d)
 
@@ -433,6 +437,8 @@ def generate(params: GeneratorParams | dict, seed: int, strict_map_error: bool =
     for attempt in range(p.max_tries):
         body, info = _draw(p, seed, attempt, clearance)
         world = {"size": [_r(v) for v in p.size], "resolution": float(p.resolution), "obstacles": body["obstacles"]}
+        if p.boundary_field:
+            world["boundary_field"] = True
         terrain = _terrain_section(p)
         if terrain is not None:  # pragma: no cover - hook
             world["terrain"] = terrain
@@ -563,6 +569,8 @@ def scenario_yaml(scenario) -> str:
     for k in ("voxel_map", "terrain", "storage"):
         if w.get(k) is None:
             w.pop(k, None)
+    if not w.get("boundary_field"):
+        w.pop("boundary_field", None)
     t = d.get("truth")
     if isinstance(t, dict):  # only what the truth sets (the rest is the prior's)
         for k in [k for k, v in t.items() if v is None]:

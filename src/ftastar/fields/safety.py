@@ -165,9 +165,41 @@ def cutoff_distance(params: SafetyFieldParams, sigma_eff_m: float) -> float:
     return sigma_eff_m * math.sqrt(2.0 * math.log(1.0 / params.cutoff))
 
 
+@dataclass(frozen=True)
+class WorldFaces:
+    """The world box's six faces as a source of the field (``world.boundary_field``, D26).
+
+    Its distance is the distance from a point to the outside of the box ``lo .. hi``
+    (metres, positive inside): the nearest face's.  A field source only; the faces are not
+    obstacles (not inflated, not in ``world.obstacles``, not in clearances or reports).
+    """
+
+    lo: tuple[float, float, float]
+    hi: tuple[float, float, float]
+    kind: str = "world-faces"
+
+    def signed_distance(self, x, y, z) -> np.ndarray:
+        lo, hi = self.lo, self.hi
+        d = np.minimum(np.minimum(np.asarray(x, dtype=np.float64) - lo[0], hi[0] - np.asarray(x, dtype=np.float64)),
+                       np.minimum(np.asarray(y, dtype=np.float64) - lo[1], hi[1] - np.asarray(y, dtype=np.float64)))
+        return np.minimum(d, np.minimum(np.asarray(z, dtype=np.float64) - lo[2], hi[2] - np.asarray(z, dtype=np.float64)))
+
+    def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        return np.asarray(self.lo, dtype=np.float64), np.asarray(self.hi, dtype=np.float64)
+
+
 def _field_sources(world) -> list:
-    """The analytic sources of the field, in the order their contributions are added."""
-    return list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
+    """The analytic sources of the field, in the order their contributions are added.
+
+    The faces come first, so that obstacles appended by a map update are still added last
+    (:mod:`ftastar.fields.field_update` relies on that order for a fresh build's values).
+    """
+    faces = []
+    if getattr(world, "boundary_field", False):
+        g = world.grid
+        lo, hi = g.origin, g.upper_m
+        faces = [WorldFaces((float(lo[0]), float(lo[1]), float(lo[2])), (float(hi[0]), float(hi[1]), float(hi[2])))]
+    return faces + list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
 
 
 def _accumulate_window(world, params: SafetyFieldParams, sigma: float, dcut: float, out: np.ndarray,
@@ -258,7 +290,7 @@ def safety_at_points(world, params: SafetyFieldParams, motion: Motion, points_m)
     sigma = local_sigma(params, motion, P[:, 0], P[:, 1], P[:, 2])
     A = params.amplitude
     out = np.zeros(len(P))
-    sources = list(world.obstacles) + ([world.terrain] if world.terrain is not None else [])
+    sources = _field_sources(world)
     dists = [ob.signed_distance(P[:, 0], P[:, 1], P[:, 2]) for ob in sources]
     if world.voxel_map is not None and world.voxel_map.blocked.any():
         dists.append(world._voxel_clearance(P))

@@ -17,6 +17,7 @@ from .common import flight_profiles, zero_length_result
 from .ft_astar import (
     AMPLITUDE,
     FIELD,
+    KINO_LAM,
     LAM,
     RISK_HEURISTIC_WEIGHT,
     W_DIST,
@@ -72,8 +73,10 @@ class ImprovedFTAStarPlanner(Configurable):
         Param("dubins_model", "str", "vana_owen", "3D Dubins model (path/dubins3d)", choices=("vana_owen", "airplane")),
         Param("max_refinements", "int", 400, "waypoints the smoother may insert before giving up", lo=0),
         Param("kinodynamic_fallback", "bool", True, "when no grid path can be smoothed, plan with hybrid-ft-astar "
-              "(same lam and field) before reporting failure"),
+              "(same field, kinodynamic_lam) before reporting failure"),
         Param("kinodynamic_max_time_s", "float", 30.0, "time budget of that fallback, seconds", lo=0.0, lo_open=True),
+        Param("kinodynamic_lam", "float", KINO_LAM.default, "risk weight lambda of that fallback "
+              "(hybrid-ft-astar's own default, D20; the grid search's lam is the risk search's)", lo=0.0),
         W_POT, W_DIST, AMPLITUDE, WEIGHTS, LAM, RISK_HEURISTIC_WEIGHT, FIELD, MAX_EXPANSIONS, OBJECTIVE,
     )
 
@@ -88,6 +91,10 @@ class ImprovedFTAStarPlanner(Configurable):
             why = ("search is 'risk'" if mode == "risk"
                    else "search is 'paper' and fallback is off (the risk-weighted search never runs)")
             raise InputError(f"planner.{bad[0]}", f"not used when {why}; remove it or change search/fallback")
+        kino_only = sorted(set(self.given) & {"kinodynamic_lam", "kinodynamic_max_time_s"})
+        if kino_only and not self.kinodynamic_fallback:
+            raise InputError(f"planner.{kino_only[0]}", "not used when kinodynamic_fallback is off; remove it or "
+                             "turn the fallback on")
         risk = {k: self.config[k] for k in ("lam", "heuristic_weight", "field", "max_expansions", "objective")}
         paper = {k: self.config[k] for k in ("w_pot", "w_dist", "amplitude", "weights", "field", "max_expansions")}
         self.risk_searcher = FTAStarRiskPlanner(**risk)
@@ -95,7 +102,7 @@ class ImprovedFTAStarPlanner(Configurable):
         self.search_mode = mode
         self.kino = None
         if self.kinodynamic_fallback:
-            kino = {"lam": self.lam, "field": self.field, "max_time_s": self.kinodynamic_max_time_s,
+            kino = {"lam": self.kinodynamic_lam, "field": self.field, "max_time_s": self.kinodynamic_max_time_s,
                     "turning_radius_m": self.turning_radius_m, "pitch_limit_deg": self.pitch_limit_deg}
             self.kino = HybridFTAStarPlanner(**{k: v for k, v in kino.items() if v is not None})
 

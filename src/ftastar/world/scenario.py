@@ -149,6 +149,8 @@ class WorldSpec(_Strict):
     voxel_map: str | None = None
     terrain: TerrainSpec | None = None
     storage: Literal["auto", "sparse", "dense"] | None = None  # None = auto (docs/architecture.md)
+    #: the world's six faces repel like an obstacle surface in the safety field (not in the occupancy; D26)
+    boundary_field: bool = False
     _c = field_validator("size", "origin", "resolution")(_finite)
 
     _size = field_validator("size")(positive_sizes)

@@ -93,6 +93,8 @@ class World:
         How the occupancy is stored.
     terrain_clearance_m : float
         The vehicle radius + margin the seabed was rasterized with (metres).
+    boundary_field : bool
+        The world box's faces are a source of the safety field (``world.boundary_field``, D26).
     """
 
     grid: VoxelGrid
@@ -105,6 +107,7 @@ class World:
     caches: WorldCaches = field(default_factory=WorldCaches)
     storage: str = "sparse"
     terrain_clearance_m: float = 0.0
+    boundary_field: bool = False
     _blocked: np.ndarray | None = None
     _blocked_raw: np.ndarray | None = None
     _voxel_tree: tuple[Any, np.ndarray] | None = None
@@ -403,10 +406,11 @@ def build_world(
         timings["inflate_s"] = time.perf_counter() - t0
         occ = make_occupancy(grid, blocked)
         return World(grid, obstacles, occ, infl, vmap, terrain, timings, storage="dense",
-                     terrain_clearance_m=t_clear, _blocked=blocked, _blocked_raw=raw)
+                     terrain_clearance_m=t_clear, boundary_field=spec.boundary_field, _blocked=blocked,
+                     _blocked_raw=raw)
     t0 = time.perf_counter()
     occ = build_block_occupancy(grid, obstacles, infl, terrain, t_clear)
     timings["inflate_s"] = time.perf_counter() - t0
     timings["stored_bytes"] = stored_bytes(occ)
     return World(grid, obstacles, occ, infl, vmap, terrain, timings, storage="sparse",
-                 terrain_clearance_m=t_clear)
+                 terrain_clearance_m=t_clear, boundary_field=spec.boundary_field)
