@@ -75,8 +75,11 @@ def _mark(ok: bool) -> str:
     return "pass" if ok else "FAIL"
 
 
-def clutter_rows(seeds: list[int], ompl_time: float, jobs: int) -> tuple[list[dict], list[str]]:
+def clutter_rows(seeds: list[int], ompl_time: float, jobs: int,
+                 only: list[str] | None = None) -> tuple[list[dict], list[str]]:
     planners = ["astar", "hybrid-ft-astar", "improved-ft-astar", "ompl-kino:RRTstar"]
+    if only:  # A* always: the length ratios are against it
+        planners = ["astar", *[p for p in planners[1:] if p in only]]
     params = {"ompl-kino:RRTstar": {"max_time_s": ompl_time}}
     tasks = [("gen", (n, s), p, params.get(p, {})) for n in (40, 80) for s in seeds for p in planners]
     rows = _run_all(tasks, jobs)
@@ -92,7 +95,7 @@ def clutter_rows(seeds: list[int], ompl_time: float, jobs: int) -> tuple[list[di
             med = statistics.median(ratios) if ratios else float("nan")
             tmed = statistics.median(r["time_s"] for r in by[p].values())
             lines.append(f"| {n} | {p} | {rate[p]:.0%} | {tmed:.2f} | {med:.3f} |")
-            if p == "hybrid-ft-astar":
+            if p == "hybrid-ft-astar" and "ompl-kino:RRTstar" in planners:
                 verdict.append(f"{n} obstacles: hybrid success {rate[p]:.0%} (target >= {need:.0%}) "
                                f"{_mark(rate[p] >= need)}; vs ompl-kino:RRTstar {rate['ompl-kino:RRTstar']:.0%} "
                                f"{_mark(rate[p] >= rate['ompl-kino:RRTstar'])}; median length/A* {med:.3f} "
@@ -175,6 +178,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--robust-seeds", type=int, default=10, help="worlds per obstacle count (robust)")
     ap.add_argument("--ompl-time", type=float, default=30.0, help="OMPL budget, seconds")
     ap.add_argument("--robust-ompl-time", type=float, default=10.0, help="OMPL budget in the robustness study")
+    ap.add_argument("--planners", default=None,
+                    help=f"clutter row: comma list of {', '.join(KINO)} (default all; A* always runs)")
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--out", default="out/bench_kino.json")
     ap.add_argument("--plot", default="docs/img/kino-robustness.png")
@@ -190,7 +195,10 @@ def main(argv: list[str] | None = None) -> int:
         result["paper"], lines = paper_rows()
         report += ["## paper-6/8/10", *lines, ""]
     if "clutter" in rows:
-        result["clutter"], lines = clutter_rows(seeds, a.ompl_time, a.jobs)
+        only = [p.strip() for p in a.planners.split(",")] if a.planners else None
+        if only and any(p not in KINO for p in only):
+            ap.error(f"--planners: choose from {', '.join(KINO)}")
+        result["clutter"], lines = clutter_rows(seeds, a.ompl_time, a.jobs, only)
         report += [f"## clutter ({a.seeds} worlds per count, OMPL {a.ompl_time:g} s)", *lines, ""]
     if "robust" in rows:
         result["robust"], lines = robust_rows(list(range(a.robust_seeds)), a.robust_ompl_time, a.jobs,

@@ -232,3 +232,30 @@ def test_a_path_found_after_the_last_budget_is_taken_not_dropped():
     assert first.found and first.stats.get("accepted_after_budget") and first.stats.get("late_found")
     assert first.replan_time_s > 1e-6 and "over its" in first.message
     assert "budget" not in f.reason  # whatever ends the flight, it is not the budget
+
+
+def test_contact_horizon_counts_metres_flown():
+    from ftastar.autonomy.loop import CONTACT_HORIZON_TURNING_RADII, _within, contact_horizon_m
+
+    flown = np.array([0.0, 1.0, 2.5, 4.0, 10.0, 30.0])
+    assert _within(flown, 0, 4.0) == 4  # samples 0..3 lie within 4 m of sample 0
+    assert _within(flown, 2, 7.5) == 5
+    assert _within(flown, 0, 1e9) == len(flown)
+    setup = prepare(_scenario(None))
+    assert contact_horizon_m(setup) == pytest.approx(CONTACT_HORIZON_TURNING_RADII * setup.limits.turning_radius_m)
+
+
+@pytest.mark.slow
+def test_a_contact_predicted_far_ahead_is_flown_towards_not_backed_off_from():
+    """Study world 53 (boundary field on): the replanned path's simulated flight grazes a sensed surface
+    170 m ahead, at the final approach. Before the contact horizon the vehicle backed off twice from
+    that and held 110 m short of the goal; now it flies on and replans when the contact comes near."""
+    from ftastar.autonomy.loop import REASON_BACKED_OFF
+    from ftastar.experiments.generator import generate
+
+    g = generate({"size": [150.0, 150.0, 60.0], "obstacles": 30, "size_range": [6.0, 20.0], "boundary_field": True,
+                  "map_error": {"drop_fraction": 0.3, "shift_fraction": 0.1, "shift_m": 10.0}}, 53)
+    sc = g.scenario.model_copy(update={"planner": g.scenario.planner.model_copy(update={"name": "improved-ft-astar"})})
+    _setup, _truth, f = _fly(sc, seed=0)
+    assert f.reached_goal and not f.collided, f.reason
+    assert REASON_BACKED_OFF not in [e.reason for e in f.events]

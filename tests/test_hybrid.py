@@ -292,3 +292,44 @@ def test_metrics_measure_the_curve_not_polyline_corners():
     r, m = run(setup, "hybrid-ft-astar")
     assert r.found
     assert m["max_curvature"] is not None and m["max_curvature"] <= 1.02 / r.stats["turning_radius_m"]
+
+
+def _shot_counting_search(fail_first: int, max_expansions: int):
+    """An empty 80 m world, every state within the shot radius; shots fail ``fail_first`` times, then succeed."""
+    from ftastar.search.hybrid import hybrid_search
+    from ftastar.world.scenario import WorldSpec
+    from ftastar.world.world import build_world
+
+    world = build_world(WorldSpec(size=(80.0, 80.0, 20.0), resolution=1.0), 0.0, 0.0, False)
+    lat = Lattice(8.0, math.radians(20), 72, 2, 3.0, 0.5, (1.0, 1.0, 1.0))
+    goal = np.array([70.0, 40.0, 10.0])
+    calls = []
+
+    def shot(pose):
+        calls.append(pose.copy())
+        if len(calls) <= fail_first:
+            return None
+        S = np.linspace(pose[:3], goal, 50)
+        return np.column_stack([S, np.zeros((50, 2))]), float(np.linalg.norm(goal - pose[:3]))
+
+    out = hybrid_search(world.occupancy, lat, np.array([10.0, 40.0, 10.0]), np.array([math.pi]), goal, None, shot,
+                        shot_every=50, shot_near=5, shot_radius_m=1e3, max_expansions=max_expansions)
+    return out, calls
+
+
+def test_failing_shots_back_off_near_the_goal():
+    # every shot fails: without the back-off a shot would be tried every 5 expansions (about 600 in
+    # 3,000); the interval grows by 5 every K.SHOT_BACKOFF_FAILS failures up to shot_every (50)
+    out, calls = _shot_counting_search(10**9, 3000)
+    assert out.status == "limit"
+    n, spent = 0, 0
+    while True:  # the schedule's count of shots in 3,000 expansions (each interval is a lower bound)
+        spent += min(50, 5 * (1 + n // K.SHOT_BACKOFF_FAILS))
+        if spent > 3000:
+            break
+        n += 1
+    assert 0.5 * n <= len(calls) <= n + 1
+    assert len(calls) < 3000 / 5 / 3
+    # a shot that succeeds ends the search as before
+    out, calls = _shot_counting_search(3, 3000)
+    assert out.status == "found" and len(calls) == 4

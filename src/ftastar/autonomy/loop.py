@@ -215,6 +215,26 @@ def _predicted_contact(world: Any, future_m: np.ndarray, radius_m: float) -> boo
     return bool(len(P)) and bool(np.min(world.clearance(P)) < radius_m)
 
 
+def contact_horizon_m(setup: Any) -> float:
+    """How far ahead (metres flown) a predicted contact is acted on: ``CONTACT_HORIZON_TURNING_RADII`` turning radii.
+
+    A contact the simulation predicts farther along (the vehicle cutting a corner at the final
+    approach, say) is not a reason to back off now: the vehicle flies on, the loop checks the
+    prediction at every ping, and replans when the contact comes within this distance, from a
+    nearer pose and with the map it has sensed by then.
+    """
+    return CONTACT_HORIZON_TURNING_RADII * float(setup.limits.turning_radius_m)
+
+
+#: A predicted contact within this many turning radii (at cruise) of flight is acted on (:func:`contact_horizon_m`).
+CONTACT_HORIZON_TURNING_RADII = 3.0
+
+
+def _within(flown_m: np.ndarray, i: int, horizon_m: float) -> int:
+    """The end index of the flight from sample ``i`` on over ``horizon_m`` metres (``flown_m``: cumulative)."""
+    return int(np.searchsorted(flown_m, flown_m[i] + horizon_m, side="right"))
+
+
 def _look_pitch(path: np.ndarray, s_cum: np.ndarray, s_ahead: float, here: np.ndarray) -> float:
     """Elevation (rad, + up) of the guidance's look-ahead point seen from the vehicle: where the sonar points.
 
@@ -317,6 +337,7 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
     path = samples0
     state = None
     free_start = setup.problem.start_heading_rad is None
+    horizon = contact_horizon_m(setup)
     t_abs = 0.0
     next_ping = 0.0
     pings = 0
@@ -336,10 +357,11 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                                dt=st.dt)
         _, s_cum, _, _ = prepare_path(path)
         T = tr.t
+        flown_m = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(tr.eta[:, :3], axis=0), axis=1))])
         cut = None
         stop_reason = None
         backed = None
-        if events and _predicted_contact(world, tr.eta[:, :3], radius):
+        if events and _predicted_contact(world, tr.eta[:_within(flown_m, 0, horizon), :3], radius):
             # the new path is free, but the vehicle cannot fly it clear of what it knows (a grid path
             # climbing faster than the vehicle can): back off and replan, or stop here rather than fly into it
             cut = 0
@@ -366,27 +388,35 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 pitch = _look_pitch(path, s_cum, float(tr.progress_m[i]) + gains.lookahead_m, pose[:3])
                 delta = lmap.integrate(sonar.ping(truth.occupancy, pose[:3], float(pose[3]), pitch))
                 gone = refuter.observe(delta.cleared) if refuter is not None else []
+                ahead = tr.eta[i:_within(flown_m, i, horizon), :3]
                 if len(delta.occupied) == 0 and len(delta.freed) == 0 and not gone:
-                    continue
-                t_up = time.perf_counter()
-                lo_m, hi_m = delta.lo_m, delta.hi_m
-                if gone:  # phantoms of the chart: out of the map, and what the sonar saw there counts as sensed
-                    assert refuter is not None and known_world is not None
-                    for k in gone:
-                        a, b = world.obstacles[k].aabb()
-                        lo_m, hi_m = np.minimum(lo_m, a), np.maximum(hi_m, b)
-                        world.obstacles[k] = SensedVoxels.from_voxels(grid, np.zeros((0, 3), dtype=np.int64))
-                        refuted.append({"index": int(k), "t_s": json_float(t_abs + float(T[i])),
-                                        "aabb_m": [[json_float(x) for x in a], [json_float(x) for x in b]]})
-                    known = build_block_occupancy(grid, refuter.remaining(), 0.0, known_world.terrain, 0.0)
-                world.obstacles[cloud_at] = (
-                    SensedEchoes.from_map(lmap, 2.0 * float(spec.range_noise_m), exclude=known)
-                    if st.sensed_surface == "echoes" else SensedVoxels.from_voxels(grid, lmap.occupied_voxels(), exclude=known))
-                pending = _merge(pending, apply_map_change(world, lo_m, hi_m))
-                update_s += time.perf_counter() - t_up
-                if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))) and \
-                        not _predicted_contact(world, tr.eta[i:, :3], radius):
-                    continue
+                    # nothing new; but a contact predicted farther ahead when this piece began may have
+                    # come within the horizon
+                    if not _predicted_contact(world, ahead, radius):
+                        continue
+                    why = "predicted contact ahead"
+                else:
+                    t_up = time.perf_counter()
+                    lo_m, hi_m = delta.lo_m, delta.hi_m
+                    if gone:  # phantoms of the chart: out of the map, and what the sonar saw there counts as sensed
+                        assert refuter is not None and known_world is not None
+                        for k in gone:
+                            a, b = world.obstacles[k].aabb()
+                            lo_m, hi_m = np.minimum(lo_m, a), np.maximum(hi_m, b)
+                            world.obstacles[k] = SensedVoxels.from_voxels(grid, np.zeros((0, 3), dtype=np.int64))
+                            refuted.append({"index": int(k), "t_s": json_float(t_abs + float(T[i])),
+                                            "aabb_m": [[json_float(x) for x in a], [json_float(x) for x in b]]})
+                        known = build_block_occupancy(grid, refuter.remaining(), 0.0, known_world.terrain, 0.0)
+                    world.obstacles[cloud_at] = (
+                        SensedEchoes.from_map(lmap, 2.0 * float(spec.range_noise_m), exclude=known)
+                        if st.sensed_surface == "echoes"
+                        else SensedVoxels.from_voxels(grid, lmap.occupied_voxels(), exclude=known))
+                    pending = _merge(pending, apply_map_change(world, lo_m, hi_m))
+                    update_s += time.perf_counter() - t_up
+                    if world.polyline_free(_remaining(path, s_cum, float(tr.progress_m[i]))) and \
+                            not _predicted_contact(world, ahead, radius):
+                        continue
+                    why = "path blocked in the updated map"
                 if len(events) >= st.max_replans:
                     cut, stop_reason = i, REASON_REPLAN_LIMIT
                     break
@@ -395,8 +425,8 @@ def fly_with_replanning(setup: Any, truth: Any, settings: ReplanSettings | None 
                 # scenario leaves free can still leave in any direction: the first plan's heading was
                 # only the prior map's choice
                 at_start = free_start and t_abs == 0.0 and i == 0
-                res = replan_event(replanner, events, t_abs + float(T[i]), pose, pending, st.budget_s,
-                                    "path blocked in the updated map", heading_free=at_start)
+                res = replan_event(replanner, events, t_abs + float(T[i]), pose, pending, st.budget_s, why,
+                                   heading_free=at_start)
                 pending = None
                 cut = i
                 if not res.found and not at_start and back_offs < MAX_BACK_OFFS:

@@ -266,6 +266,7 @@ def hybrid_search(
             ts = time.perf_counter()
             res = shot(np.array([store.sx[u], store.sy[u], store.sz[u], store.sh[u], 0.0]))
             out.shot_time_s += time.perf_counter() - ts
+            cnt[K.C_SHOT_FAILS] = cnt[K.C_SHOT_FAILS] + 1 if res is None else 0
             if res is not None:
                 total = float(store.sg[u]) + res[1]
                 if total < geo[K.G_BEST]:

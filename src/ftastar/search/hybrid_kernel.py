@@ -35,7 +35,8 @@ cost (``E >= 0``).  ``h_holonomic`` is :mod:`.holonomic`'s obstacle-aware bound.
 
 Analytic expansion: when a level state that faces the goal (within 90 degrees)
 is popped, the straight line to the goal is free, and ``shot_every`` expansions
-have passed since the last try (``shot_near`` within ``shot_radius`` of the goal),
+have passed since the last try (``shot_near`` within ``shot_radius`` of the goal, growing by
+``shot_near`` every ``SHOT_BACKOFF_FAILS`` failed shots in a row, up to ``shot_every``),
 the kernel returns ``ST_SHOT`` with the state; the driver tries a 3D
 Dubins (Vana-Owen) curve to the goal pose.  A collision-free shot whose total
 cost is at most the popped key ends the search; a dearer one becomes the
@@ -61,8 +62,11 @@ key_cache_on_sources(__file__, ("hybrid_kernel.py", "holonomic.py", "../world/va
 ST_NO_PATH, ST_LIMIT, ST_MORE, ST_NEED_FIELD, ST_NEED_SPACE, ST_SHOT, ST_BEST = 0, -1, 2, 3, 4, 5, 6
 
 #: Layout of the int64 counter vector kept between the calls of one query.
-C_HEAP, C_STATES, C_EXPANDED, C_LAST_SHOT, C_SHOT_TRIED, C_SHOTS, C_REPLACED = 0, 1, 2, 3, 4, 5, 6
-N_COUNTERS = 7
+C_HEAP, C_STATES, C_EXPANDED, C_LAST_SHOT, C_SHOT_TRIED, C_SHOTS, C_REPLACED, C_SHOT_FAILS = 0, 1, 2, 3, 4, 5, 6, 7
+N_COUNTERS = 8
+#: Near the goal the interval between shots grows by ``shot_near`` every this many failed shots in a
+#: row (up to ``shot_every``): a blocked approach does not spend the search on shots that keep failing.
+SHOT_BACKOFF_FAILS = 8
 
 #: Layout of the float64 geometry vector ``geo``.
 (G_LEN, G_DGAMMA, G_RH2, G_SINPM, G_GX, G_GY, G_GZ, G_GHEAD, G_HW, G_LAM, G_SHOT_R, G_BEST) = range(12)
@@ -324,7 +328,8 @@ def hybrid_kernel(occ, fld, prims, sx, sy, sz, sh, sk, sg, spar, sprim, sclosed,
             d = math.sqrt((gx - x0) ** 2 + (gy - y0) ** 2 + (gz - z0) ** 2)
             since = cnt[C_EXPANDED] - cnt[C_LAST_SHOT]
             facing = math.cos(h0) * (gx - x0) + math.sin(h0) * (gy - y0) >= 0.0
-            if facing and (since >= lat[L_SHOT_EVERY] or (d <= geo[G_SHOT_R] and since >= lat[L_SHOT_NEAR])):
+            near_every = min(lat[L_SHOT_EVERY], lat[L_SHOT_NEAR] * (1 + cnt[C_SHOT_FAILS] // SHOT_BACKOFF_FAILS))
+            if facing and (since >= lat[L_SHOT_EVERY] or (d <= geo[G_SHOT_R] and since >= near_every)):
                 pa[0], pa[1], pa[2] = x0, y0, z0
                 if V.segment_free(occ, pa, goal):
                     cnt[C_SHOT_TRIED] = u
