@@ -259,3 +259,16 @@ def test_a_contact_predicted_far_ahead_is_flown_towards_not_backed_off_from():
     _setup, _truth, f = _fly(sc, seed=0)
     assert f.reached_goal and not f.collided, f.reason
     assert REASON_BACKED_OFF not in [e.reason for e in f.events]
+
+
+def test_a_failed_replan_reports_what_its_fallbacks_said():
+    from ftastar.autonomy.escape import ReplanEvent
+
+    ev = ReplanEvent(1.0, np.zeros(3), 0.0, "path blocked in the updated map", "failed", False, 0.1, 0.0, 0.0,
+                     "smoothing failed", {"full_plan_failure": "no path", "rescue_failure": "limit: time"},
+                     np.zeros((0, 3)))
+    d = ev.to_dict()
+    assert d["full_plan_failure"] == "no path" and d["rescue_failure"] == "limit: time"
+    ok = ReplanEvent(1.0, np.zeros(3), 0.0, "x", "found", True, 0.1, 0.0, 5.0, "", {}, np.zeros((2, 3)))
+    assert "rescue_failure" not in ok.to_dict()
+

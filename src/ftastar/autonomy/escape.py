@@ -67,6 +67,9 @@ class ReplanEvent:
             "incremental": self.stats.get("incremental"),
             "expansions": self.stats.get("expansions"),
         }
+        for k in ("full_plan_failure", "rescue_failure"):  # a failed replan: what its fallbacks said
+            if k in self.stats:
+                out[k] = str(self.stats[k])
         if with_samples:
             out["samples"] = np.round(thin(self.samples, 400), 3).tolist()
         return out
@@ -136,6 +139,9 @@ def replan_escalating(replanner: Any, position_m: np.ndarray, heading_rad: float
     if rescue is not None and rescue.found:
         rescue.stats["full_plan_after"] = f"{res.message}; full plan: {full.message}"
         return rescue
+    # the fast replan's reason stays the message; what the two fallbacks said goes with it
+    res.stats["full_plan_failure"] = full.message
+    res.stats["rescue_failure"] = "could not run" if rescue is None else f"{rescue.status}: {rescue.message}"
     return res
 
 
