@@ -179,12 +179,14 @@ class WorldFaces:
     kind: str = "world-faces"
 
     def signed_distance(self, x, y, z) -> np.ndarray:
+        """Distance (metres) from each point to the nearest face: positive inside the box, negative outside."""
         lo, hi = self.lo, self.hi
         d = np.minimum(np.minimum(np.asarray(x, dtype=np.float64) - lo[0], hi[0] - np.asarray(x, dtype=np.float64)),
                        np.minimum(np.asarray(y, dtype=np.float64) - lo[1], hi[1] - np.asarray(y, dtype=np.float64)))
         return np.minimum(d, np.minimum(np.asarray(z, dtype=np.float64) - lo[2], hi[2] - np.asarray(z, dtype=np.float64)))
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
+        """The world box (metres): every voxel may be near a face."""
         return np.asarray(self.lo, dtype=np.float64), np.asarray(self.hi, dtype=np.float64)
 
 
