@@ -157,3 +157,9 @@ def test_the_generator_writes_the_option_and_keeps_the_geometry():
     assert on.scenario.name != off.scenario.name  # a different world to plan in: another key
     assert "boundary_field" not in scenario_yaml(off.scenario)  # files of before the option are unchanged
     assert "boundary_field: true" in scenario_yaml(on.scenario)
+
+
+def test_a_bad_boundary_field_names_the_key():
+    d = {"name": "b", "world": {"size": [20, 20, 10], "boundary_field": [1]}, "start": [2, 2, 2], "goal": [15, 15, 5]}
+    with pytest.raises(InputError, match=r"world\.boundary_field"):
+        scenario_from_dict(d)

@@ -69,6 +69,7 @@ MAP_ERROR_CASES = {
     "report-extension": (["--map-error", "drop_fraction=0.3", "--map-error-report", "r.txt"], "--map-error-report"),
     "seabed-without-terrain": (["--map-error", "seabed_bias_m=2"], "map_error.seabed_bias_m"),
     "with-terrain": (["--terrain", "--out", "s.nc", "--map-error", "drop_fraction=0.3"], "--map-error"),
+    "boundary-field-with-terrain": (["--terrain", "--out", "s.nc", "--boundary-field"], "--boundary-field"),
     "endpoints-cannot-stay-free": (["--map-error", "unseen_count=1,unseen_near_route_m=0,unseen_size_range=50:50"],
                                    "map_error"),
 }
