@@ -174,6 +174,14 @@ class WorldSpec(_Strict):
         r = self.resolution
         return r if isinstance(r, tuple) else (r, r, r)
 
+    @model_serializer(mode="wrap")
+    def _drop_default_boundary(self, handler):
+        """``boundary_field: false`` is left out of dumps: older files and hashes stay the same."""
+        d = handler(self)
+        if isinstance(d, dict) and not d.get("boundary_field"):
+            d.pop("boundary_field", None)
+        return d
+
 
 class TruthSpec(_Strict):
     """The real world beside ``world:`` (the vehicle's prior map); :mod:`ftastar.world.truth` builds it.
