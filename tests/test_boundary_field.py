@@ -142,6 +142,8 @@ def test_kinodynamic_lam_is_the_fallbacks_own():
     assert make_planner("improved-ft-astar", kinodynamic_lam=0.25).kino.lam == 0.25
     with pytest.raises(InputError, match="kinodynamic_lam"):
         make_planner("improved-ft-astar", kinodynamic_fallback=False, kinodynamic_lam=1.0)
+    with pytest.raises(InputError, match="kinodynamic_max_time_s"):
+        make_planner("improved-ft-astar", kinodynamic_fallback=False, kinodynamic_max_time_s=5.0)
     assert math.isclose(make_planner("improved-ft-astar", lam=2.0).kino.lam, 1.0)
 
 

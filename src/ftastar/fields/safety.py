@@ -180,10 +180,9 @@ class WorldFaces:
 
     def signed_distance(self, x, y, z) -> np.ndarray:
         """Distance (metres) from each point to the nearest face: positive inside the box, negative outside."""
-        lo, hi = self.lo, self.hi
-        d = np.minimum(np.minimum(np.asarray(x, dtype=np.float64) - lo[0], hi[0] - np.asarray(x, dtype=np.float64)),
-                       np.minimum(np.asarray(y, dtype=np.float64) - lo[1], hi[1] - np.asarray(y, dtype=np.float64)))
-        return np.minimum(d, np.minimum(np.asarray(z, dtype=np.float64) - lo[2], hi[2] - np.asarray(z, dtype=np.float64)))
+        per_axis = [np.minimum(c - lo, hi - c) for c, lo, hi in
+                    zip((np.asarray(v, dtype=np.float64) for v in (x, y, z)), self.lo, self.hi)]
+        return np.minimum(np.minimum(per_axis[0], per_axis[1]), per_axis[2])
 
     def aabb(self) -> tuple[np.ndarray, np.ndarray]:
         """The world box (metres): every voxel may be near a face."""
