@@ -177,13 +177,23 @@ def main():
               f"speed-up {t / o:.0f}x, same lengths: {same}")
         return
     print("## A* vs the compiled C++ yardstick (same run)\n")
-    print("| map | scenarios | ours total_search_s | C++ total_search_s | ratio | ours mismatches | C++ mismatches |")
+    print("| map | scenarios | ours total_search_s (best) | C++ total_search_s (best) | ratio of the bests | ours mismatches "
+          "| C++ mismatches |")
     print("|---|---|---|---|---|---|---|")
+    # this 2-core machine's speed drifts by 30 % within minutes: the two run back to back, alternating,
+    # ``repeat`` times, and the best of each is compared (the median ratio is shown too)
+    repeat = 1 if quick else 3
     for name, limit, stride in [("DA1", 200, 50), ("BC1", 100 if quick else 200, 50)]:
-        o = ours(name, limit, stride)
-        c = yardstick(name, limit, stride)
+        os_, cs_ = [], []
+        for _ in range(repeat if name == "DA1" else 1):
+            os_.append(ours(name, limit, stride))
+            cs_.append(yardstick(name, limit, stride))
+        o = min(os_, key=lambda r: r["total_search_s"])
+        c = min(cs_, key=lambda r: r["total_search_s"])
+        med = float(np.median([a["total_search_s"] / b["total_search_s"] for a, b in zip(os_, cs_)]))
         print(f"| {name} | {o['scenarios']} | {o['total_search_s']:.3f} | {c['total_search_s']:.3f} | "
-              f"{o['total_search_s'] / c['total_search_s']:.2f} | {o['mismatches']} | {c['mismatches']} |")
+              f"{o['total_search_s'] / c['total_search_s']:.2f} (median of pairs {med:.2f}, {len(os_)} pairs) | "
+              f"{max(r['mismatches'] for r in os_)} | {max(r['mismatches'] for r in cs_)} |")
     wall, inner = first_query_latency()
     print(f"\nFresh process, first query (imports + cached kernel + one 50^3 query): {inner:.2f} s in-process, "
           f"{wall:.2f} s wall including interpreter start.\n")
@@ -194,7 +204,7 @@ def main():
         for pl in ["astar", "improved-ft-astar"]:
             rss, o = plan_rss(sc, pl)
             t = o["world_timings_s"]
-            print(f"| {sc} | {pl} | {rss:.0f} | {t['rasterize_s']:.2f} | {t['inflate_s']:.2f} | {o['search_time_s']:.3f} | "
+            print(f"| {sc} | {pl} | {rss:.0f} | {t['world_total_s']:.2f} | {t['inflate_s']:.2f} | {o['search_time_s']:.3f} | "
                   f"{o['total_time_s']:.3f} | {o['length_m']:.1f} | {o['expanded_nodes']} |")
     print("\n## 100^3 random-box world, one corner-to-corner query, same rules\n")
     r = peers_100()

@@ -342,13 +342,12 @@ def astar_kernel(
     parent,  # per-slot search state (float64, uint32, uint8)
     tnode,  # per-slot arrival time, s (float64; written by COST_TRAVEL only, else any array)
     gen,  # query generation (>= 1)
-    heap_k,
-    heap_n,  # reusable heap storage: key (f - TIE*g), node
+    heap,  # reusable heap storage, float64, interleaved: [2i] key (f - TIE*g), [2i + 1] node id (exact below 2^53)
     state,  # int64[N_STATE]: heap size, expansions so far, started flag (all 0 for a new query)
     max_expansions,
     chunk,  # at most this many expansions in this call
 ):
-    """Run (a part of) one A* query.  Returns (status, goal_cost, heap_k, heap_n).
+    """Run (a part of) one A* query.  Returns (status, goal_cost, heap).
 
     The goal is a set of voxels (a region; a point goal is the one-voxel set): the query
     ends when it pops a goal voxel, whose node id it records in ``state[S_GOAL]``.
@@ -393,8 +392,8 @@ def astar_kernel(
         if use_cur:
             tnode[si] = 0.0
         e0 = V.field_at_block(fld, bv, sb, sl) if use_field else 0.0
-        heap_k[0] = heur_weight * _heuristic(sx, sy, sz, gb, res, oc, heur_mode, cost_mode, params, e0)
-        heap_n[0] = start
+        heap[0] = heur_weight * _heuristic(sx, sy, sz, gb, res, oc, heur_mode, cost_mode, params, e0)
+        heap[1] = start
         state[S_SIZE] = 1
         state[S_EXPANDED] = 0
         state[S_STARTED] = 1
@@ -409,8 +408,8 @@ def astar_kernel(
         if expanded >= stop_at:
             state[S_SIZE] = size
             state[S_EXPANDED] = expanded
-            return ST_MORE, 0.0, heap_k, heap_n
-        u = heap_n[0]
+            return ST_MORE, 0.0, heap
+        u = np.int64(heap[1])
         # the closed test first: a stale heap entry costs one division, not a coordinate decode
         ub = u // bv if multi else 0
         ul = u - ub * bv
@@ -438,26 +437,26 @@ def astar_kernel(
                 if st != 0:
                     state[S_SIZE] = size
                     state[S_EXPANDED] = expanded
-                    return st, 0.0, heap_k, heap_n
+                    return st, 0.0, heap
         size -= 1
-        if size > 0:  # move the last entry to the root and sift it down
-            lk = heap_k[size]
-            ln = heap_n[size]
+        if size > 0:  # move the last entry to the root and sift it down (key and node side by side: one line)
+            lk = heap[2 * size]
+            ln = heap[2 * size + 1]
             i = 0
             while True:
                 c = 2 * i + 1
                 if c >= size:
                     break
-                if c + 1 < size and heap_k[c + 1] < heap_k[c]:
+                if c + 1 < size and heap[2 * c + 2] < heap[2 * c]:
                     c += 1
-                if heap_k[c] < lk:
-                    heap_k[i] = heap_k[c]
-                    heap_n[i] = heap_n[c]
+                if heap[2 * c] < lk:
+                    heap[2 * i] = heap[2 * c]
+                    heap[2 * i + 1] = heap[2 * c + 1]
                     i = c
                 else:
                     break
-            heap_k[i] = lk
-            heap_n[i] = ln
+            heap[2 * i] = lk
+            heap[2 * i + 1] = ln
         if closed:
             continue
         stamp[ui] = closed_s
@@ -468,11 +467,11 @@ def astar_kernel(
             state[S_SIZE] = size
             state[S_EXPANDED] = expanded
             state[S_GOAL] = u
-            return ST_FOUND, gu, heap_k, heap_n
+            return ST_FOUND, gu, heap
         if expanded >= max_expansions:
             state[S_SIZE] = size
             state[S_EXPANDED] = expanded
-            return ST_LIMIT, gu, heap_k, heap_n
+            return ST_LIMIT, gu, heap
         if fast:
             if ob == V.EMPTY:
                 free = all27
@@ -531,25 +530,24 @@ def astar_kernel(
                     tnode[vi] = tu + dt_step
                 hv = heur_weight * _heuristic(vx, vy, vz, gb, res, oc, heur_mode, cost_mode, params, ev)
                 kv = ng + hv - TIE * ng
-                if size == heap_k.shape[0]:
-                    heap_k = _grow(heap_k, 2 * size)
-                    heap_n = _grow(heap_n, 2 * size)
+                if 2 * size == heap.shape[0]:
+                    heap = _grow(heap, 4 * size)
                 i = size  # sift up
                 size += 1
                 v = vb * bv + vl
                 while i > 0:
                     p = (i - 1) >> 1
-                    if kv < heap_k[p]:
-                        heap_k[i] = heap_k[p]
-                        heap_n[i] = heap_n[p]
+                    if kv < heap[2 * p]:
+                        heap[2 * i] = heap[2 * p]
+                        heap[2 * i + 1] = heap[2 * p + 1]
                         i = p
                     else:
                         break
-                heap_k[i] = kv
-                heap_n[i] = v
+                heap[2 * i] = kv
+                heap[2 * i + 1] = v
     state[S_SIZE] = 0
     state[S_EXPANDED] = expanded
-    return ST_NO_PATH, np.inf, heap_k, heap_n
+    return ST_NO_PATH, np.inf, heap
 
 
 @njit(cache=True)

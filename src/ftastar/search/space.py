@@ -152,7 +152,7 @@ class GridSearchSpace:
         self._tnode = np.empty(1, dtype=np.float64)  # per-slot arrival times, kept once a COST_TRAVEL query ran
         self._timed = False
         self._gen = 0
-        self._heap = (np.empty(1 << 16), np.empty(1 << 16, dtype=np.int64))
+        self._heap = np.empty(1 << 17)  # the kernel's heap: key and node side by side
         self._octile = K.octile_constants(grid.resolution)
         self._no_field = V.ZERO_FIELD
 
@@ -298,13 +298,13 @@ class GridSearchSpace:
                 # (KeyboardInterrupt), and the query's state (this generation's slots, heap, counters) is
                 # simply abandoned: the next query takes a new generation
                 with deferred_signals():
-                    status, goal_cost, hk, hn = K.astar_kernel(
+                    status, goal_cost, heap = K.astar_kernel(
                         occ, fld, cur, s, goal_box, goal_mask, self.deltas, self.lengths, self.boxmask, self.loff27, self.loffm,
                         self._octile, int(cost.mode), params, int(cost.heuristic), float(cost.heuristic_weight),
                         self._sslot, self._alloc, self._g, self._stamp, self._parent, self._tnode, self._gen,
-                        *self._heap, state, limit, CHUNK_EXPANSIONS,
+                        self._heap, state, limit, CHUNK_EXPANSIONS,
                     )
-                self._heap = (hk, hn)
+                self._heap = heap
                 if status == K.ST_MORE:
                     continue
                 if status in (K.ST_FOUND, K.ST_NO_PATH, K.ST_LIMIT):
