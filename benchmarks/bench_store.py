@@ -10,7 +10,8 @@ Each row is a child process (``os.wait4`` peak RSS and wall, as ``benchmarks/ben
   the improved FT-A*'s planner total (<= 0.25 s), and A*'s search time on the sparse and on the dense
   layout (``world.storage``), each in its own child, in the same run (sparse <= dense).
 * ``da1``: A* on MovingAI DA1 (200 scenarios, stride 50) against the C++ yardstick
-  (``../shared/tools/astar-ref``) in the same run, through ``benchmarks/bench_astar.py`` (<= 1.0x).
+  (``../shared/tools/astar-ref``) in the same run, through ``benchmarks/bench_astar.py``: three
+  alternating pairs, the best of each compared (<= 1.0x).
 * ``risk``: ``ft-astar-risk`` on paper-10, warm search time and expansions (<= 3 s) and its optimal
   grid cost against a dense-layout run of the same query (equal to 1e-9).
 * ``gen2000``: ``ftastar generate --obstacles 120 --size 2000 2000 150 --size-range 20 60 --seed 1
@@ -227,13 +228,17 @@ class Bench:
     def da1(self) -> None:
         import bench_astar
 
-        ours = bench_astar.ours("DA1", 200, 50)
-        ref = bench_astar.yardstick("DA1", 200, 50)
-        self.raw["da1"] = {"ours": ours, "cpp": ref}
+        # the machine's speed drifts by up to 30 % within minutes: alternate 3 pairs, compare the bests
+        pairs = [(bench_astar.ours("DA1", 200, 50), bench_astar.yardstick("DA1", 200, 50)) for _ in range(3)]
+        ours = min((p[0] for p in pairs), key=lambda r: r["total_search_s"])
+        ref = min((p[1] for p in pairs), key=lambda r: r["total_search_s"])
+        self.raw["da1"] = {"ours": ours, "cpp": ref, "pairs": pairs}
         ratio = ours["total_search_s"] / ref["total_search_s"]
-        self.add(Target("DA1 A* vs C++ (200, stride 50)", "total search time ratio", 1.0, "x", ratio,
-                        f"ours {ours['total_search_s']:.2f} s, C++ {ref['total_search_s']:.2f} s; mismatches "
-                        f"{ours.get('mismatches')} / {ref['mismatches']}"))
+        walls = " / ".join(f"{o['total_search_s']:.2f}:{c['total_search_s']:.2f}" for o, c in pairs)
+        self.add(Target("DA1 A* vs C++ (200, stride 50)", "total search time ratio (bests of 3 pairs)", 1.0, "x",
+                        ratio, f"ours {ours['total_search_s']:.2f} s, C++ {ref['total_search_s']:.2f} s (pairs "
+                        f"{walls}); mismatches {max(p[0].get('mismatches', 0) for p in pairs)} / "
+                        f"{max(p[1]['mismatches'] for p in pairs)}"))
 
     def risk(self) -> None:
         w = self.warm("paper-10 risk warm sparse", "paper-10", "auto", "ft-astar-risk")
