@@ -85,7 +85,7 @@ class DStarLite:
         ``COST_DISTANCE``, ``COST_RISK`` (``node_cost`` a field source such as
         :class:`~ftastar.fields.SafetyField`, ``params = [lam]``) or ``COST_PAPER`` (the
         12-value vector of :func:`ftastar.fields.weights.paper_cost_params`; only ``w_pot``
-        and ``w_dist`` are used: the edge cost of eq. 20, heuristic ``w_dist`` x Euclidean
+        and ``w_dist`` are used: the edge cost of eq. 20, heuristic ``w_dist`` x octile
         distance, consistent -- eq. 23's is not).  ``heuristic`` and ``heuristic_weight``
         are not used (D* Lite needs a consistent heuristic).
     goal_vox : array_like, int (3,)
@@ -193,12 +193,12 @@ class DStarLite:
         # slots and field blocks a goal voxel's neighbourhood needs (a region has thousands of voxels)
         goals = np.ascontiguousarray(self._goal_tiled(), dtype=np.int64)
         start = np.ascontiguousarray(start_t, dtype=np.int64)
-        res = np.asarray(self.world.grid.resolution, dtype=np.float64)
+        oc = K.octile_constants(self.world.grid.resolution)
         k = 0
         while True:
             fld = self._view()
             st, k, *heap = D.seed_goals(self.world.occupancy, fld, self.use_field, NO_CURRENT, self._sslot,
-                                        self._alloc, self._ver, self._rhs, goals, k, start, res, self.hw,
+                                        self._alloc, self._ver, self._rhs, goals, k, start, oc, self.hw,
                                         *self._heap, self._cnt)
             self._heap = tuple(heap)
             if st == 0:
@@ -279,7 +279,10 @@ class DStarLite:
 
     def _move_start(self, start_t: np.ndarray) -> None:
         if self._last is not None and np.any(start_t != self._last):
-            self.km += float(np.linalg.norm((start_t - self._last) * self.world.grid.resolution)) * self.hw
+            # the heuristic's distance the start moved (the octile metric, as the kernel's heuristic)
+            d = np.abs(np.asarray(start_t, dtype=np.int64) - self._last)
+            self.km += float(D.heuristic(K.octile_constants(self.world.grid.resolution), self.hw,
+                                         int(d[0]), int(d[1]), int(d[2]), 0, 0, 0))
         self._last = start_t.copy()
 
     def update(self, change, start_vox) -> int:

@@ -7,10 +7,11 @@ graph is the A* kernel's (:mod:`.kernel`): the same 26-neighbourhood move tables
 MovingAI no-corner-cutting rule (a move is legal when every voxel of its bounding box is
 free), the same edge costs (``COST_DISTANCE``: the step length; ``COST_RISK``:
 ``L (1 + lam (E(u) + E(v)) / 2)``; ``COST_PAPER``: ``w_pot E(v) + w_dist L`` for the move
-u -> v).  The heuristic is ``w * euclidean distance`` (metres; ``w = 1`` for the first two,
-``w = w_dist`` for ``COST_PAPER``): every edge costs at least ``w`` times its length, so
-the heuristic is consistent (the paper's eq. 23 heuristic is not, and D* Lite needs a
-consistent one).
+u -> v).  The heuristic is ``w *`` the obstacle-free 26-connected (octile) distance (metres;
+``w = 1`` for the first two, ``w = w_dist`` for ``COST_PAPER``): every edge costs at least ``w``
+times its length and the octile distance is a metric whose one-move distance is the move's
+length, so the heuristic is consistent (the paper's eq. 23 heuristic is not, and D* Lite needs a
+consistent one), and tighter than the Euclidean distance it replaced.
 
 State ``g``, ``rhs`` (float64) and ``ver`` (uint32: the version of the node's live heap
 entry, 0 = not in the queue) live in per-block slots allocated the first time the search
@@ -79,12 +80,23 @@ def _decode(occ, node, bv):
 
 
 @njit(cache=True, inline="always")
-def heuristic(res, hw, ax, ay, az, bx, by, bz):
-    """``hw`` times the Euclidean distance (metres) between two tiled voxels."""
-    dx = (ax - bx) * res[0]
-    dy = (ay - by) * res[1]
-    dz = (az - bz) * res[2]
-    return hw * np.sqrt(dx * dx + dy * dy + dz * dz)
+def heuristic(oc, hw, ax, ay, az, bx, by, bz):
+    """``hw`` times the octile distance (metres) between two tiled voxels (``oc``: :func:`~.moves.octile_constants`)."""
+    return hw * K._octile(abs(ax - bx), abs(ay - by), abs(az - bz), oc)
+
+
+@njit(cache=True)
+def octile_of(res):
+    """:func:`ftastar.search.moves.octile_constants` of a resolution, in compiled code."""
+    out = np.empty(7)
+    out[0] = np.sqrt(res[0] * res[0] + res[1] * res[1] + res[2] * res[2])
+    out[1] = np.sqrt(res[1] * res[1] + res[2] * res[2])
+    out[2] = np.sqrt(res[0] * res[0] + res[2] * res[2])
+    out[3] = np.sqrt(res[0] * res[0] + res[1] * res[1])
+    out[4] = res[0]
+    out[5] = res[1]
+    out[6] = res[2]
+    return out
 
 
 @njit(cache=True, inline="always")
@@ -148,7 +160,7 @@ def heap_push(hk1, hk2, hn, hv, cnt, k1, k2, node, ver):
 
 
 @njit(cache=True)
-def seed_goals(occ, fld, use_field, cur, sslot, alloc, ver, rhs, goals, k0, start_t, res, hw, hk1, hk2, hn, hv, cnt):
+def seed_goals(occ, fld, use_field, cur, sslot, alloc, ver, rhs, goals, k0, start_t, oc, hw, hk1, hk2, hn, hv, cnt):
     """Seed goal voxels ``goals[k0:]`` (tiled, (K, 3)): rhs = 0, a new version, queued with key (h, 0).
 
     Returns ``(status, k, hk1, hk2, hn, hv)``: status 0 when every goal voxel is seeded, else
@@ -166,7 +178,7 @@ def seed_goals(occ, fld, use_field, cur, sslot, alloc, ver, rhs, goals, k0, star
         rhs[gi] = 0.0
         cnt[C_VERSION] += 1
         ver[gi] = cnt[C_VERSION]
-        h = heuristic(res, hw, start_t[0], start_t[1], start_t[2], x, y, z)
+        h = heuristic(oc, hw, start_t[0], start_t[1], start_t[2], x, y, z)
         hk1, hk2, hn, hv = heap_push(hk1, hk2, hn, hv, cnt, h, 0.0, b * bv + loc, ver[gi])
     return 0, goals.shape[0], hk1, hk2, hn, hv
 
@@ -266,7 +278,7 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths,
     a field block; nothing was popped).
     """
     bv = np.int64(occ.block[0] * occ.block[1] * occ.block[2])
-    res = occ.resolution
+    oc = octile_of(occ.resolution)
     stop_at = cnt[C_EXPANDED] + chunk
     sb, sl = V.block_of(occ, sx, sy, sz)
     while True:
@@ -300,7 +312,7 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths,
         ko1 = hk1[0]
         ko2 = hk2[0]
         mu = min(g[ui], rhs[ui])
-        kn1 = mu + heuristic(res, hw, sx, sy, sz, ux, uy, uz) + km
+        kn1 = mu + heuristic(oc, hw, sx, sy, sz, ux, uy, uz) + km
         cnt[C_EXPANDED] += 1
         if _less(ko1, ko2, kn1, mu):
             _pop(hk1, hk2, hn, hv, cnt)
@@ -351,7 +363,7 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths,
                 rhs[pi] = compute_rhs(occ, fld, use_field, sslot, g, bv, deltas, lengths, boxmask, cost_mode, params,
                                       px, py, pz)
             mp = min(g[pi], rhs[pi])
-            hk1, hk2, hn, hv = _update_vertex(g, rhs, ver, pi, p, mp + heuristic(res, hw, sx, sy, sz, px, py, pz) + km,
+            hk1, hk2, hn, hv = _update_vertex(g, rhs, ver, pi, p, mp + heuristic(oc, hw, sx, sy, sz, px, py, pz) + km,
                                               mp, hk1, hk2, hn, hv, cnt)
 
 
@@ -365,7 +377,7 @@ def dstar_update_box(occ, fld, use_field, sx, sy, sz, gbox, gmask, lo_t, hi_t, d
     """
     bx_, by_, bz_ = occ.block
     bv = np.int64(bx_ * by_ * bz_)
-    res = occ.resolution
+    oc = octile_of(occ.resolution)
     n = 0
     for bx in range(lo_t[0] // bx_, (hi_t[0] - 1) // bx_ + 1):
         for by in range(lo_t[1] // by_, (hi_t[1] - 1) // by_ + 1):
@@ -390,7 +402,7 @@ def dstar_update_box(occ, fld, use_field, sx, sy, sz, gbox, gmask, lo_t, hi_t, d
                             n += 1
                             mp = min(g[i], r)
                             hk1, hk2, hn, hv = _update_vertex(g, rhs, ver, i, node,
-                                                              mp + heuristic(res, hw, sx, sy, sz, x, y, z) + km, mp,
+                                                              mp + heuristic(oc, hw, sx, sy, sz, x, y, z) + km, mp,
                                                               hk1, hk2, hn, hv, cnt)
     return hk1, hk2, hn, hv, n
 
