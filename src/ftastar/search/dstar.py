@@ -112,6 +112,7 @@ class DStarLite:
             raise ValueError("this cost model needs a node_cost field (a SafetyField)")
         self.source: Any = cost_model.node_cost if self.use_field else None
         self.hw = float(self.params[K.P_W_DIST]) if cost_model.mode == K.COST_PAPER else 1.0
+        self._oc = K.octile_constants(world.grid.resolution)  # the heuristic's step lengths (m)
         occ = world.occupancy
         _, self.deltas, self.lengths, self.boxmask, _ = K.move_tables(occ.block, world.grid.resolution, connectivity)
         self.bv = int(np.prod(occ.block))
@@ -193,12 +194,11 @@ class DStarLite:
         # slots and field blocks a goal voxel's neighbourhood needs (a region has thousands of voxels)
         goals = np.ascontiguousarray(self._goal_tiled(), dtype=np.int64)
         start = np.ascontiguousarray(start_t, dtype=np.int64)
-        oc = K.octile_constants(self.world.grid.resolution)
         k = 0
         while True:
             fld = self._view()
             st, k, *heap = D.seed_goals(self.world.occupancy, fld, self.use_field, NO_CURRENT, self._sslot,
-                                        self._alloc, self._ver, self._rhs, goals, k, start, oc, self.hw,
+                                        self._alloc, self._ver, self._rhs, goals, k, start, self._oc, self.hw,
                                         *self._heap, self._cnt)
             self._heap = tuple(heap)
             if st == 0:
@@ -243,7 +243,7 @@ class DStarLite:
             with deferred_signals():
                 st, *heap = D.dstar_compute(occ, fld, self.use_field, *_ints(start_t), self._gbox, self._gmask, self.deltas,
                                             self.lengths,
-                                            self.boxmask, int(self.cost.mode), self.params, self.hw, self.km,
+                                            self.boxmask, int(self.cost.mode), self.params, self._oc, self.hw, self.km,
                                             self._sslot, self._alloc, self._g, self._rhs, self._ver, *self._heap,
                                             self._cnt, limit, chunk)
             self._heap = tuple(heap)
@@ -281,8 +281,7 @@ class DStarLite:
         if self._last is not None and np.any(start_t != self._last):
             # the heuristic's distance the start moved (the octile metric, as the kernel's heuristic)
             d = np.abs(np.asarray(start_t, dtype=np.int64) - self._last)
-            self.km += float(D.heuristic(K.octile_constants(self.world.grid.resolution), self.hw,
-                                         int(d[0]), int(d[1]), int(d[2]), 0, 0, 0))
+            self.km += float(D.heuristic(self._oc, self.hw, int(d[0]), int(d[1]), int(d[2]), 0, 0, 0))
         self._last = start_t.copy()
 
     def update(self, change, start_vox) -> int:
@@ -322,7 +321,8 @@ class DStarLite:
                 self.source.fill_blocks(bids)
         fld = self._view()
         *heap, n = D.dstar_update_box(occ, fld, self.use_field, *_ints(start_t), self._gbox, self._gmask, lo_t, hi_t, self.deltas,
-                                      self.lengths, self.boxmask, int(self.cost.mode), self.params, self.hw, self.km, self._sslot,
+                                      self.lengths, self.boxmask, int(self.cost.mode), self.params, self._oc, self.hw, self.km,
+                                      self._sslot,
                                       self._g, self._rhs, self._ver, *self._heap, self._cnt)
         self._heap = tuple(heap)
         self._check_reads(fld)

@@ -85,20 +85,6 @@ def heuristic(oc, hw, ax, ay, az, bx, by, bz):
     return hw * K._octile(abs(ax - bx), abs(ay - by), abs(az - bz), oc)
 
 
-@njit(cache=True)
-def octile_of(res):
-    """:func:`ftastar.search.moves.octile_constants` of a resolution, in compiled code."""
-    out = np.empty(7)
-    out[0] = np.sqrt(res[0] * res[0] + res[1] * res[1] + res[2] * res[2])
-    out[1] = np.sqrt(res[1] * res[1] + res[2] * res[2])
-    out[2] = np.sqrt(res[0] * res[0] + res[2] * res[2])
-    out[3] = np.sqrt(res[0] * res[0] + res[1] * res[1])
-    out[4] = res[0]
-    out[5] = res[1]
-    out[6] = res[2]
-    return out
-
-
 @njit(cache=True, inline="always")
 def edge_cost(cost_mode, params, length, eu, ev):
     """Cost of the move u -> v of ``length`` metres (the A* kernel's cost models; E unit-free)."""
@@ -265,7 +251,7 @@ def _update_vertex(g, rhs, ver, i, node, k1, k2, hk1, hk2, hn, hv, cnt):
 
 
 @njit(cache=True)
-def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths, boxmask, cost_mode, params, hw, km,
+def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths, boxmask, cost_mode, params, oc, hw, km,
                   sslot, alloc, g, rhs, ver, hk1, hk2, hn, hv, cnt, max_expansions, chunk):
     """Run (a part of) ComputeShortestPath for the start at tiled (sx, sy, sz).
 
@@ -278,7 +264,6 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths,
     a field block; nothing was popped).
     """
     bv = np.int64(occ.block[0] * occ.block[1] * occ.block[2])
-    oc = octile_of(occ.resolution)
     stop_at = cnt[C_EXPANDED] + chunk
     sb, sl = V.block_of(occ, sx, sy, sz)
     while True:
@@ -369,7 +354,7 @@ def dstar_compute(occ, fld, use_field, sx, sy, sz, gbox, gmask, deltas, lengths,
 
 @njit(cache=True)
 def dstar_update_box(occ, fld, use_field, sx, sy, sz, gbox, gmask, lo_t, hi_t, deltas, lengths, boxmask, cost_mode,
-                     params, hw, km, sslot, g, rhs, ver, hk1, hk2, hn, hv, cnt):
+                     params, oc, hw, km, sslot, g, rhs, ver, hk1, hk2, hn, hv, cnt):
     """Re-evaluate rhs of every vertex with a search slot in the tiled box ``lo_t .. hi_t - 1`` and queue it.
 
     The box must cover the voxels whose edges changed (their predecessors included: one
@@ -377,7 +362,6 @@ def dstar_update_box(occ, fld, use_field, sx, sy, sz, gbox, gmask, lo_t, hi_t, d
     """
     bx_, by_, bz_ = occ.block
     bv = np.int64(bx_ * by_ * bz_)
-    oc = octile_of(occ.resolution)
     n = 0
     for bx in range(lo_t[0] // bx_, (hi_t[0] - 1) // bx_ + 1):
         for by in range(lo_t[1] // by_, (hi_t[1] - 1) // by_ + 1):
